@@ -1,0 +1,82 @@
+"""The ``consistnav-bt`` command.
+
+Each subsystem adds its own subcommands through a ``register(subparsers)`` function in its
+``cli`` module (``consistnav_bt.tree.cli``, ``consistnav_bt.debug.cli``, ...), so this file
+only dispatches. Exit codes: 0 ok, 1 invalid input, 2 usage.
+
+No traceback, ever: an engine error prints its one-line message; anything unexpected prints
+one line saying so (set ``CONSISTNAV_DEBUG=1`` to see the traceback when reporting a bug).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import os
+import sys
+
+from consistnav_bt import __version__, paths
+from consistnav_bt.errors import ConsistNavError
+
+#: Modules that contribute subcommands, in the order they appear in ``--help``.
+SUBCOMMAND_MODULES = (
+    "consistnav_bt.tree.cli",
+    "consistnav_bt.debug.cli",
+    "consistnav_bt.sim.cli",
+    "consistnav_bt.trials.cli",
+    "consistnav_bt.demo",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # usage errors: one line, exit 2
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="consistnav-bt",
+        description="ConsistNav-BT: YAML behaviour trees for the ConsistNav semantic executive.",
+    )
+    parser.add_argument("--version", action="version", version=f"consistnav-bt {__version__}")
+    parser.add_argument("--home", metavar="DIR",
+                        help="a folder with your own behaviours/, trees/ and scenes/ "
+                             "(default: $CONSISTNAV_HOME)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in SUBCOMMAND_MODULES:
+        if importlib.util.find_spec(name) is None:
+            continue
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.home:
+        paths.set_home(args.home)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except ConsistNavError as exc:
+        print(str(exc), file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as exc:  # noqa: BLE001 - the promise is: no traceback, ever
+        if os.environ.get("CONSISTNAV_DEBUG"):
+            raise
+        print(f"consistnav-bt: internal error: {type(exc).__name__}: {exc} "
+              f"(set CONSISTNAV_DEBUG=1 for the traceback and report it)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

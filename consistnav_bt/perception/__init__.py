@@ -1,0 +1,1 @@
+"""Perception: detections, the Detector protocol, the simulated detector, depth projection."""

@@ -1,0 +1,1 @@
+"""The simulated world: scene specs, the apartment generator, the pybullet world, episodes."""
