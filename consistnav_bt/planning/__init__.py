@@ -1,0 +1,1 @@
+"""Planning: the geodesic planner on the inflated occupancy grid, path -> discrete action."""
