@@ -81,6 +81,7 @@ for _k, _t, _d in (
     ("/map/occupancy", "OccupancyMap", "occupancy and explored grids"),
     ("/map/frontiers", "list[Frontier]", "frontiers with their waypoints and values"),
     ("/map/value", "ValueMap", "VLFM-style semantic value map"),
+    ("/map/nav", "NavQuery", "planner distance queries from the agent's current position"),
     ("/memory/pcm", "CandidateMemory", "the Persistent Candidate Memory, eq. (candidate)"),
     ("/exec/state", "str", "executive state q_t, one of the seven"),
     ("/exec/entered_step", "int", "step at which the current state was entered"),
@@ -97,6 +98,7 @@ for _k, _t, _d in (
     ("/episode/target", "str", "target category g"),
     ("/episode/max_steps", "int", "action budget"),
     ("/episode/id", "str", "episode id"),
+    ("/episode/stack", "NavStack", "the fixed perception-mapping-planning stack (consistnav_bt.stack)"),
 ):
     define(_k, _t, _d)
 
