@@ -1,0 +1,203 @@
+"""What the failure-cause rules need, gathered tick by tick from the blackboard and the truth.
+
+The :class:`EvidenceTracker` is an ``on_tick(step, store)`` hook of
+:func:`consistnav_bt.loop.run_episode`. At every tick it looks at
+
+- ``/obs/seg`` (ground-truth segmentation): was a true target instance visible, i.e. did it
+  cover at least ``visible_min_pixels`` pixels?
+- ``/perception/detections``: did a target-category detection land on a true instance
+  (``Detection.instance_id`` is kept for evaluation) or on something else?
+- what the executive pursued: in a committed state (Q_commit) with an active candidate
+  ``/exec/active``, that candidate's position mu in ``/memory/pcm``; otherwise the
+  ``/plan/subgoal`` while ``/plan/subgoal_kind`` is one of :data:`PURSUIT_KINDS` (approach,
+  verify, dock; how a tree without the memory, like the non-executive baseline, shows a
+  pursuit). The point is matched to the nearest object whose footprint lies within
+  ``match_radius`` of it (mu is inside the object; a docking point sits beside it);
+- ``/exec/state``: steps per executive state,
+
+and at the end, :meth:`EvidenceTracker.finish` adds the object nearest to the final position
+(within ``object_radius`` of its footprint) and the frontiers left. The result is the
+record's ``evidence`` (field meanings in :mod:`consistnav_bt.trials.record`).
+
+Objects are anything with ``instance_id``, ``category``, ``center`` (x, y), ``size``
+(width, depth, height) and ``yaw``: the scene spec's objects.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Any, Iterable
+
+import numpy as np
+
+from consistnav_bt.states import Q_COMMIT
+
+#: Subgoal kinds that mean "pursuing a candidate" (``/plan/subgoal_kind``).
+PURSUIT_KINDS: frozenset[str] = frozenset({"approach", "verify", "dock"})
+
+
+def footprint_distance(obj: Any, xy: np.ndarray) -> float:
+    """Distance from ``xy`` to an object's footprint rectangle (0 inside it).
+
+    The footprint spans ``depth`` along the object's facing direction ``yaw`` and
+    ``width`` across it (the scene spec's object frame).
+    """
+    cx, cy = float(obj.center[0]), float(obj.center[1])
+    width, depth = float(obj.size[0]), float(obj.size[1])
+    c, s = math.cos(obj.yaw), math.sin(obj.yaw)
+    dx, dy = float(xy[0]) - cx, float(xy[1]) - cy
+    u = c * dx + s * dy          # along the facing direction
+    v = -s * dx + c * dy         # across it
+    eu = max(abs(u) - depth / 2.0, 0.0)
+    ev = max(abs(v) - width / 2.0, 0.0)
+    return math.hypot(eu, ev)
+
+
+def nearest_object(objects: Iterable[Any], xy: np.ndarray, radius: float) -> tuple[Any, float] | None:
+    """The object whose footprint is nearest ``xy``, if within ``radius``; else None."""
+    best, best_d = None, float("inf")
+    for obj in objects:
+        d = footprint_distance(obj, xy)
+        if d < best_d:
+            best, best_d = obj, d
+    if best is None or best_d > radius:
+        return None
+    return best, best_d
+
+
+class EvidenceTracker:
+    """Collects an episode's evidence (see the module docstring).
+
+    Args:
+        objects: the scene's objects.
+        target: the target category.
+        target_ids: instance ids of the true target instances.
+        visible_min_pixels: segmentation pixels a target instance must cover to count as
+            visible in a frame (200 of 320x240 = 0.26% of the image: a chair at ~4 m).
+        match_radius: how far a pursued subgoal may be from an object's footprint to count
+            as pursuing that object (a docking point is 0.5-0.85 m from it).
+        object_radius: how far the final position may be from an object's footprint for
+            the stop to count as "on" it.
+    """
+
+    def __init__(self, objects: Iterable[Any], target: str, target_ids: Iterable[int],
+                 visible_min_pixels: int = 200, match_radius: float = 1.0,
+                 object_radius: float = 1.0):
+        self.objects = list(objects)
+        self.target = target
+        self.target_ids = np.array(sorted(int(i) for i in target_ids), dtype=np.int64)
+        self._target_set = set(int(i) for i in self.target_ids)
+        self.visible_min_pixels = visible_min_pixels
+        self.match_radius = match_radius
+        self.object_radius = object_radius
+        self.visible_frames = 0
+        self.detected_frames = 0
+        self.false_frames = 0
+        self.committed_true_steps = 0
+        self.committed_false_steps = 0
+        self.abandoned_true = False
+        self.state_steps: Counter = Counter()
+        self.pursued: list[int | None] = []  # instance pursued at each step (-1: nothing known)
+
+    # -- per tick ------------------------------------------------------------------------
+    def target_visible(self, seg: np.ndarray | None) -> bool:
+        """A true target instance covers at least ``visible_min_pixels`` of ``seg``."""
+        if seg is None or self.target_ids.size == 0:
+            return False
+        counts = np.bincount(np.clip(seg.ravel(), -1, None) + 1)
+        ids = self.target_ids + 1
+        ids = ids[ids < counts.size]
+        return bool(ids.size) and int(counts[ids].max()) >= self.visible_min_pixels
+
+    def pursued_point(self, store: dict) -> np.ndarray | None:
+        """Where the executive's pursuit points this tick (see the module docstring)."""
+        active = store.get("/exec/active", -1)
+        pcm = store.get("/memory/pcm")
+        if (store.get("/exec/state") in Q_COMMIT and active is not None and active >= 0
+                and pcm is not None and active < len(pcm)):
+            return np.asarray(pcm.mu[active], dtype=float)
+        subgoal = store.get("/plan/subgoal")
+        if store.get("/plan/subgoal_kind") in PURSUIT_KINDS and subgoal is not None:
+            return np.asarray(subgoal, dtype=float)
+        return None
+
+    def pursued_instance(self, store: dict) -> int | None:
+        """The instance id the executive pursues this tick, -1 for no object there, None if
+        not pursuing."""
+        point = self.pursued_point(store)
+        if point is None:
+            return None
+        hit = nearest_object(self.objects, point, self.match_radius)
+        return int(hit[0].instance_id) if hit else -1
+
+    def on_tick(self, step: int, store: dict) -> None:
+        """The :func:`~consistnav_bt.loop.run_episode` hook."""
+        if self.target_visible(store.get("/obs/seg")):
+            self.visible_frames += 1
+        true_hit = false_hit = False
+        for det in store.get("/perception/detections") or ():
+            if getattr(det, "category", None) != self.target:
+                continue
+            if int(getattr(det, "instance_id", -1)) in self._target_set:
+                true_hit = True
+            else:
+                false_hit = True
+        self.detected_frames += true_hit
+        self.false_frames += false_hit
+        pursued = self.pursued_instance(store)
+        if pursued is not None and pursued in self._target_set:
+            self.committed_true_steps += 1
+        else:
+            if pursued is not None:
+                self.committed_false_steps += 1
+            if self.committed_true_steps:
+                self.abandoned_true = True
+        self.pursued.append(pursued)
+        self.state_steps[str(store.get("/exec/state"))] += 1
+
+    # -- at the end ----------------------------------------------------------------------
+    def stop_nearest(self, final_xy: np.ndarray) -> dict | None:
+        """The object nearest the final position within ``object_radius``, as a dict."""
+        hit = nearest_object(self.objects, final_xy, self.object_radius)
+        if hit is None:
+            return None
+        obj, d = hit
+        return {"instance_id": int(obj.instance_id), "category": str(obj.category),
+                "distance": round(float(d), 4),
+                "is_target": int(obj.instance_id) in self._target_set}
+
+    def finish(self, final_xy: np.ndarray, frontiers_remaining: int | None) -> dict:
+        """The record's ``evidence``."""
+        return {
+            "target_visible_frames": self.visible_frames,
+            "target_detected_frames": self.detected_frames,
+            "false_detection_frames": self.false_frames,
+            "committed_true": self.committed_true_steps > 0,
+            "committed_true_steps": self.committed_true_steps,
+            "committed_false_steps": self.committed_false_steps,
+            "abandoned_true": self.abandoned_true,
+            "stop_nearest": self.stop_nearest(final_xy),
+            "frontiers_remaining": frontiers_remaining,
+        }
+
+
+def candidate_stats(pcm: Any, objects: Iterable[Any], target_ids: Iterable[int], active: int,
+                    match_radius: float = 1.0) -> dict:
+    """The record's ``candidates``: memory size, candidates on a true target instance (mu
+    within ``match_radius`` of its footprint) and the rest, failed ones, the best
+    confidence c_hat, and the active candidate id. Empty counts without a memory."""
+    if pcm is None or len(pcm) == 0:
+        return {"count": 0, "true_target": 0, "false": 0, "failed": 0,
+                "max_confidence": None, "active": int(active if active is not None else -1)}
+    objects = list(objects)
+    targets = set(int(i) for i in target_ids)
+    true = 0
+    for xy in np.asarray(pcm.mu, dtype=float):
+        hit = nearest_object(objects, xy, match_radius)
+        true += bool(hit) and int(hit[0].instance_id) in targets
+    n = len(pcm)
+    return {"count": n, "true_target": int(true), "false": int(n - true),
+            "failed": int(np.count_nonzero(np.asarray(pcm.f) > 0)),
+            "max_confidence": round(float(np.max(pcm.c_hat)), 4),
+            "active": int(active if active is not None else -1)}

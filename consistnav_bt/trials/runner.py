@@ -1,0 +1,157 @@
+"""The trial runner: a tree, a suite, a folder -> ``episodes.jsonl`` and ``summary.json``.
+
+:func:`run_trial` is what ``consistnav-bt trial`` calls::
+
+    from consistnav_bt.trials.runner import run_trial
+    result = run_trial("trees/consistnav.yaml", "smoke", "runs/smoke", workers=2)
+    print(result.summary["sr"])
+
+It
+
+1. loads the suite (:mod:`~consistnav_bt.trials.suite`) and plans its episodes
+   (:mod:`~consistnav_bt.trials.plan`; ``episodes`` keeps the first N);
+2. opens the results folder (:mod:`~consistnav_bt.trials.store`): a new run, or with
+   ``resume`` the same run's finished records, whose episodes are skipped;
+3. runs the rest on a backend (:mod:`~consistnav_bt.trials.backends`), appending each
+   record as it arrives and advancing the progress bar;
+4. writes ``summary.json`` over the planned episodes (:mod:`~consistnav_bt.trials.metrics`).
+
+The episode itself is injectable: ``episode_fn(task, context) -> fields`` (see
+:mod:`~consistnav_bt.trials.worker`). The default,
+:func:`consistnav_bt.trials.episode.default_episode_fn`, compiles the tree and drives the
+pybullet world through the shared stack; ``sampler`` likewise defaults to the scenes
+module's episode sampler. Tests and benchmarks pass the synthetic ones
+(:mod:`~consistnav_bt.trials.synthetic`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from consistnav_bt.errors import InputError
+from consistnav_bt.trials import plan as planning
+from consistnav_bt.trials.backends import BACKENDS, run_backend
+from consistnav_bt.trials.causes import CauseParams
+from consistnav_bt.trials.episode import default_episode_fn
+from consistnav_bt.trials.metrics import summarize
+from consistnav_bt.trials.progress import TrialProgress
+from consistnav_bt.trials.record import jsonable
+from consistnav_bt.trials.store import ResultStore
+from consistnav_bt.trials.suite import Suite, load_suite
+from consistnav_bt.trials.worker import EpisodeContext, EpisodeFn
+
+SNAPSHOT_MODES = ("none", "failures", "all")
+
+
+@dataclass
+class TrialResult:
+    """What a trial produced: its folder, its summary and its records in plan order."""
+
+    out_dir: Path
+    summary: dict
+    records: list[dict]
+    ran: int
+    seconds: float
+
+
+def tree_name(tree_path: Path) -> str:
+    """The tree's ``name:`` (TREE_FORMAT.md), or the file's stem if it has none."""
+    try:
+        data = yaml.safe_load(tree_path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        data = None
+    name = data.get("name") if isinstance(data, dict) else None
+    return str(name) if isinstance(name, str) and name else tree_path.stem
+
+
+def file_digest(path: Path) -> str:
+    """sha256 of a file's bytes."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def function_name(fn: Any) -> str:
+    """``module.qualname`` of a function (recorded in ``run.json``)."""
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+
+
+def identity(tree_path: Path, suite: Suite, seed: int, overrides: dict, episode_fn: Any) -> dict:
+    """``run.json``: what a resumed run must match (:data:`~consistnav_bt.trials.store.IDENTITY_KEYS`)."""
+    return {
+        "tree": tree_name(tree_path),
+        "tree_path": str(tree_path),
+        "tree_digest": file_digest(tree_path),
+        "suite": suite.name,
+        "suite_path": str(suite.path),
+        "suite_digest": suite.digest,
+        "seed": seed,
+        "overrides": jsonable(dict(sorted(overrides.items()))),
+        "episode_fn": function_name(episode_fn),
+    }
+
+
+def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | Path, *,
+              seed: int | None = None, episodes: int | None = None, workers: int = 1,
+              backend: str = "local", address: str | None = None, resume: bool = False,
+              snapshots: str = "none", overrides: dict | None = None,
+              episode_fn: EpisodeFn = default_episode_fn,
+              sampler: planning.Sampler = planning.default_sampler,
+              options: dict | None = None, cause_params: CauseParams | None = None,
+              progress: bool = True, label: str | None = None) -> TrialResult:
+    """Run a trial (see the module docstring); returns its :class:`TrialResult`.
+
+    Raises :class:`~consistnav_bt.errors.InputError` (one line) for a bad suite, a missing
+    tree, an occupied ``out_dir`` without ``resume``, or a ``resume`` of a different run.
+    """
+    t0 = time.perf_counter()
+    tree_path = Path(tree_path)
+    if not tree_path.is_file():
+        raise InputError(f"tree file '{tree_path}' not found", str(tree_path), code="bad-tree")
+    if snapshots not in SNAPSHOT_MODES:
+        raise InputError(f"--snapshots must be one of {', '.join(SNAPSHOT_MODES)}, not {snapshots!r}",
+                         code="bad-option")
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}",
+                         code="bad-backend")
+    if workers < 1:
+        raise InputError(f"--workers must be at least 1, not {workers}", code="bad-option")
+    if episodes is not None and episodes < 1:
+        raise InputError(f"--episodes must be at least 1, not {episodes}", code="bad-option")
+    suite = suite if isinstance(suite, Suite) else load_suite(suite)
+    seed = suite.seed if seed is None else int(seed)
+    overrides = dict(overrides or {})
+
+    run_id = identity(tree_path, suite, seed, overrides, episode_fn)
+    store = ResultStore.open(out_dir, run_id, resume=resume)
+    try:
+        tasks = planning.plan_trial(suite, seed, limit=episodes, sampler=sampler)
+        planned = {t.episode_id for t in tasks}
+        done = [r for r in store.records if r["episode_id"] in planned]
+        finished = {r["episode_id"] for r in done}
+        todo = [t for t in tasks if t.episode_id not in finished]
+        context = EpisodeContext(tree_path=str(tree_path.resolve()), overrides=overrides,
+                                 suite=suite, out_dir=str(Path(out_dir).resolve()),
+                                 snapshots=snapshots, cause_params=cause_params or CauseParams(),
+                                 options=dict(options or {}))
+        with TrialProgress(len(tasks), done, label=label or run_id["tree"],
+                           enabled=progress) as bar:
+            def on_result(record: dict) -> None:
+                store.append(record)
+                bar.update(record)
+
+            run_backend(backend, todo, episode_fn, context, on_result, workers=workers,
+                        address=address)
+        order = {t.episode_id: t.index for t in tasks}
+        records = sorted((r for r in store.records if r["episode_id"] in planned),
+                         key=lambda r: order[r["episode_id"]])
+        summary = summarize(records, run_id["tree"], suite.name)
+        store.write_summary(summary)
+    finally:
+        store.close()
+    return TrialResult(out_dir=Path(out_dir), summary=summary, records=records, ran=len(todo),
+                       seconds=time.perf_counter() - t0)

@@ -1,0 +1,116 @@
+"""What a worker does with one episode, whatever the backend: run it, guarded, and finish it.
+
+An *episode function* has the signature ``episode_fn(task, context) -> dict``: it runs the
+:class:`~consistnav_bt.trials.plan.EpisodeTask` and returns the record's fields (see
+:mod:`consistnav_bt.trials.record`), everything but ``failure_cause``. The default one,
+:func:`consistnav_bt.trials.episode.default_episode_fn`, compiles the tree and drives the
+pybullet world; tests and benchmarks inject their own (it must be a module-level function
+so that worker processes and Ray can import it).
+
+:func:`run_guarded` is the only thing a backend calls. It
+
+- turns an exception into an error record carrying the message and the traceback, so one
+  bad episode never stops a run;
+- assigns the failure cause with the rules of :mod:`consistnav_bt.trials.causes`, so every
+  episode function gets the same diagnosis;
+- adds ``timings.total`` and ``timings.pid`` (timings are the only fields allowed to
+  differ between two runs of the same episode).
+
+A worker that dies outright (``os._exit``, a segfault in a native library, the OOM killer)
+cannot report anything; the backend notices the dead process and writes the error record
+itself (:func:`dead_worker_record`).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from consistnav_bt.trials.causes import CauseParams, assign_cause
+from consistnav_bt.trials.record import RECORD_FIELDS, error_record, jsonable
+
+
+@dataclass(frozen=True)
+class EpisodeContext:
+    """What every episode of a trial shares; sent to each worker once.
+
+    Attributes:
+        tree_path: the tree file (resolved).
+        overrides: ``--set`` tree-param overrides, ``{name: value}``.
+        suite: the :class:`~consistnav_bt.trials.suite.Suite`.
+        out_dir: the results folder (episode functions write ``traces/`` and
+            ``snapshots/`` there).
+        snapshots: ``none``, ``failures`` or ``all``.
+        cause_params: thresholds of the failure-cause rules.
+        options: free-form settings for an injected episode function (the synthetic
+            episode of :mod:`consistnav_bt.trials.synthetic` reads its work size and
+            fault injection from here).
+    """
+
+    tree_path: str
+    overrides: dict = field(default_factory=dict)
+    suite: Any = None
+    out_dir: str = "."
+    snapshots: str = "none"
+    cause_params: CauseParams = field(default_factory=CauseParams)
+    options: dict = field(default_factory=dict)
+
+    @property
+    def max_steps(self) -> int:
+        return self.suite.max_steps if self.suite is not None else 500
+
+    @property
+    def traces_dir(self) -> Path:
+        return Path(self.out_dir) / "traces"
+
+    @property
+    def snapshots_dir(self) -> Path:
+        return Path(self.out_dir) / "snapshots"
+
+
+EpisodeFn = Callable[[Any, EpisodeContext], dict]
+
+
+def finish_record(task: Any, fields: dict, context: EpisodeContext) -> dict:
+    """A complete record from an episode function's fields: identity from the task, the
+    failure cause from the rules, fields in :data:`RECORD_FIELDS` order."""
+    record = {k: None for k in RECORD_FIELDS}
+    record.update({"candidates": {}, "evidence": {}, "state_steps": {}, "transitions": [],
+                   "timings": {}})
+    record.update(fields)
+    record.update(episode_id=task.episode_id, scene=task.scene, scene_seed=task.scene_seed,
+                  target=task.target, seed=task.seed)
+    if record.get("max_steps") is None:
+        record["max_steps"] = context.max_steps
+    record["error"] = None
+    record["failure_cause"] = assign_cause(record, context.cause_params)
+    return jsonable({k: record[k] for k in RECORD_FIELDS})
+
+
+def run_guarded(episode_fn: EpisodeFn, task: Any, context: EpisodeContext) -> dict:
+    """Run one episode; always return a record (an error record if anything raised)."""
+    t0 = time.perf_counter()
+    try:
+        fields = episode_fn(task, context)
+        record = finish_record(task, fields, context)
+    except Exception as exc:  # noqa: BLE001 - an episode's failure must not end the run
+        record = error_record(task, f"{type(exc).__name__}: {exc}", traceback.format_exc(),
+                              max_steps=context.max_steps)
+    timings = dict(record.get("timings") or {})
+    timings["total"] = time.perf_counter() - t0
+    timings["pid"] = os.getpid()
+    record["timings"] = jsonable(timings)
+    return record
+
+
+def dead_worker_record(task: Any, context: EpisodeContext, detail: str) -> dict:
+    """The error record of an episode whose worker process died while running it."""
+    message = f"worker died while running episode {task.episode_id}"
+    return error_record(task, message,
+                        f"{message}: {detail}\n(no Python traceback: the process ended without raising; "
+                        f"run the episode alone with --episodes and --workers 1 to investigate)",
+                        max_steps=context.max_steps)
