@@ -1,0 +1,286 @@
+"""The noise model of the simulated detector: what a real open-vocabulary detector gets wrong.
+
+The simulated detector (:mod:`consistnav_bt.perception.simulated`) reads pybullet's
+segmentation, which is ground truth, and then degrades it with the knobs of
+:class:`NoiseModel` so that the executive faces the failure modes that real zero-shot
+ObjectNav stacks report (VLFM, ApexNav, and their reproductions):
+
+misses
+    A detector misses objects, more often far away, when little of the object is visible
+    and when it is cut by the image border or hidden behind something nearer. Per frame an
+    object is detected with probability
+    ``(1 - miss_rate) * f_dist * f_area * f_vis`` (see :meth:`NoiseModel.detect_probability`):
+    ``f_dist`` falls linearly from 1 at ``near_range`` to ``1 - far_miss`` at ``far_range``,
+    ``f_area`` rises from 0 at ``min_area_frac`` to 1 at ``full_area_frac`` of the image, and
+    ``f_vis = 1 - occlusion_miss * occlusion`` (times ``1 - truncation_miss`` if the mask
+    touches the image border). So a large, near, unoccluded object is missed exactly
+    ``miss_rate`` of the time.
+look-alike confusions
+    Open-vocabulary detectors label a sofa a bed, an armchair a sofa, a picture a TV, a
+    decorative plant a plant. Within each group of :data:`LOOKALIKES` an object is labelled
+    as another member with total probability ``confusion_rate`` (spread evenly), unless a
+    row of ``confusions`` gives the probabilities explicitly. The confusion is drawn per
+    frame and per instance, so a distractor keeps getting mislabelled now and then, as a
+    real detector does on a persistent look-alike.
+false positives
+    With probability ``false_positive_rate`` per frame the detector hallucinates the target
+    category on some patch of the image (instance id -1), with a low-to-medium score.
+confidence
+    ``score = score_max * exp(-score_decay * max(0, d - near_range)) * sqrt(f_area)
+    * (1 - occlusion_score * occlusion) [* truncation_score] + N(0, score_noise)``,
+    clipped to [0.01, 1]; a confused label is scored ``confusion_score`` times that.
+ITM-like score
+    A stand-in for BLIP-2 image-text matching against the target prompt: per detection,
+    ``N(itm_target | itm_lookalike | itm_other, itm_noise)`` by how the *true* category
+    relates to the target, times ``sqrt(f_area)``, clipped to [0, 1]. Higher for the true
+    target but noisy, and look-alikes score in between, so ITM helps but does not settle a
+    confusion (the paper's tau_itm = 0.12 sits between ``itm_other`` and ``itm_lookalike``).
+
+The defaults are principled first guesses from typical detector behaviour, not tuned for
+any executive; DESIGN.md requires the trial engineer to calibrate them on the val suite
+(baseline SR 0.45-0.75, look-alike/false-positive stops >= 1/3 of its failures) and then
+freeze them. Every knob is settable from a suite's ``perception:`` mapping through
+:meth:`NoiseModel.from_mapping`, which rejects unknown knobs and bad values in one line.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Mapping
+
+from consistnav_bt.errors import InputError
+
+#: Groups of categories a detector confuses with each other (targets and distractors).
+LOOKALIKES: tuple[frozenset[str], ...] = (
+    frozenset({"sofa", "bed", "armchair", "bench"}),
+    frozenset({"tv_monitor", "picture"}),
+    frozenset({"plant", "decor_plant"}),
+)
+
+TARGETS: tuple[str, ...] = ("chair", "bed", "plant", "toilet", "tv_monitor", "sofa")
+DISTRACTORS: tuple[str, ...] = ("armchair", "bench", "picture", "decor_plant", "cabinet", "table")
+CATEGORIES: tuple[str, ...] = TARGETS + DISTRACTORS
+
+
+def lookalike_group(category: str) -> frozenset[str]:
+    """The look-alike group of ``category`` (a singleton if it has no look-alikes)."""
+    for group in LOOKALIKES:
+        if category in group:
+            return group
+    return frozenset({category})
+
+
+class NoiseConfigError(InputError):
+    """A bad ``perception:`` knob: unknown name or a value out of range, in one line."""
+
+    def __init__(self, message: str, file: str | None = None):
+        super().__init__(message, file=file, code="perception")
+
+
+# (low, high) inclusive bounds of each numeric knob; None means unbounded.
+_BOUNDS: dict[str, tuple[float | None, float | None]] = {
+    "miss_rate": (0.0, 1.0),
+    "near_range": (0.0, None),
+    "far_range": (0.0, None),
+    "far_miss": (0.0, 1.0),
+    "min_area_frac": (0.0, 1.0),
+    "full_area_frac": (0.0, 1.0),
+    "occlusion_miss": (0.0, 1.0),
+    "truncation_miss": (0.0, 1.0),
+    "confusion_rate": (0.0, 1.0),
+    "confusion_score": (0.0, 1.0),
+    "false_positive_rate": (0.0, 1.0),
+    "fp_score_min": (0.0, 1.0),
+    "fp_score_max": (0.0, 1.0),
+    "score_max": (0.0, 1.0),
+    "score_decay": (0.0, None),
+    "score_noise": (0.0, 1.0),
+    "occlusion_score": (0.0, 1.0),
+    "truncation_score": (0.0, 1.0),
+    "itm_target": (0.0, 1.0),
+    "itm_lookalike": (0.0, 1.0),
+    "itm_other": (0.0, 1.0),
+    "itm_noise": (0.0, 1.0),
+    "frame_itm_background": (0.0, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The knobs of the simulated detector (see the module docstring for the formulas).
+
+    Defaults and why (typical open-vocabulary detector behaviour, e.g. Grounding DINO /
+    YOLO-World as used by VLFM and ApexNav):
+
+    - ``miss_rate`` 0.10: even a clear, near object is missed in about one frame in ten.
+    - ``near_range`` 1.5 m, ``far_range`` 5.0 m, ``far_miss`` 0.6: recall drops steeply
+      with distance (small apparent size); at the depth limit 60% of otherwise clear
+      detections are lost.
+    - ``min_area_frac`` 0.0015 (about 115 px at 320x240), ``full_area_frac`` 0.02: tiny
+      masks are never detected, recall saturates once 2% of the image is covered.
+    - ``occlusion_miss`` 0.7, ``truncation_miss`` 0.3: mostly hidden or border-cut objects
+      are often missed.
+    - ``confusion_rate`` 0.15 within a look-alike group: sofa/bed/armchair/bench,
+      tv_monitor/picture, plant/decor_plant are the classic open-vocabulary confusions.
+    - ``false_positive_rate`` 0.03 per frame, scores 0.25-0.55: sporadic hallucinations of
+      the prompted category, mostly below a high-confidence threshold.
+    - ``score_max`` 0.9, ``score_decay`` 0.12 per metre, ``score_noise`` 0.08: confidence
+      falls with distance and is noisy frame to frame.
+    - ITM 0.32 / 0.20 / 0.06 (target / look-alike / other) with noise 0.06: the true target
+      matches the prompt best, a look-alike is ambiguous, anything else scores low.
+
+    ``confusions`` overrides rows of the confusion matrix: ``{true: {label: p, ...}}``; a
+    row's probabilities must sum to at most 1 (the rest keeps the true label).
+    """
+
+    miss_rate: float = 0.10
+    near_range: float = 1.5
+    far_range: float = 5.0
+    far_miss: float = 0.6
+    min_area_frac: float = 0.0015
+    full_area_frac: float = 0.02
+    occlusion_miss: float = 0.7
+    truncation_miss: float = 0.3
+    confusion_rate: float = 0.15
+    confusion_score: float = 0.9
+    confusions: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    false_positive_rate: float = 0.03
+    fp_score_min: float = 0.25
+    fp_score_max: float = 0.55
+    score_max: float = 0.9
+    score_decay: float = 0.12
+    score_noise: float = 0.08
+    occlusion_score: float = 0.5
+    truncation_score: float = 0.8
+    itm_target: float = 0.32
+    itm_lookalike: float = 0.20
+    itm_other: float = 0.06
+    itm_noise: float = 0.06
+    frame_itm_background: float = 0.05
+
+    def __post_init__(self):
+        problem = self.problem()
+        if problem is not None:
+            raise NoiseConfigError(problem)
+
+    # -- validation -----------------------------------------------------------------------
+    def problem(self) -> str | None:
+        """The first thing wrong with these knobs, as one line, or None."""
+        for name, (lo, hi) in _BOUNDS.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return f"perception.{name}: expected a number, got {value!r}"
+            if not math.isfinite(value):
+                return f"perception.{name}: {value!r} is not a finite number"
+            if lo is not None and value < lo:
+                return f"perception.{name}: {value!r} is below the minimum {lo}"
+            if hi is not None and value > hi:
+                return f"perception.{name}: {value!r} is above the maximum {hi}"
+        if self.far_range <= self.near_range:
+            return (f"perception.far_range: {self.far_range!r} must be greater than "
+                    f"near_range {self.near_range!r}")
+        if self.full_area_frac <= self.min_area_frac:
+            return (f"perception.full_area_frac: {self.full_area_frac!r} must be greater than "
+                    f"min_area_frac {self.min_area_frac!r}")
+        if self.fp_score_max < self.fp_score_min:
+            return (f"perception.fp_score_max: {self.fp_score_max!r} is below "
+                    f"fp_score_min {self.fp_score_min!r}")
+        if not isinstance(self.confusions, Mapping):
+            return f"perception.confusions: expected a mapping {{true: {{label: p}}}}, got {self.confusions!r}"
+        for true, row in self.confusions.items():
+            where = f"perception.confusions.{true}"
+            if true not in CATEGORIES:
+                return f"{where}: unknown category{_suggest(str(true), CATEGORIES)}"
+            if not isinstance(row, Mapping):
+                return f"{where}: expected a mapping {{label: p}}, got {row!r}"
+            for label, p in row.items():
+                if label not in CATEGORIES:
+                    return f"{where}.{label}: unknown category{_suggest(str(label), CATEGORIES)}"
+                if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
+                    return f"{where}.{label}: expected a probability in [0, 1], got {p!r}"
+            if sum(row.values()) > 1.0 + 1e-9:
+                return f"{where}: probabilities sum to {sum(row.values()):.3f} > 1"
+        return None
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any] | None, file: str | None = None,
+                     base: "NoiseModel | None" = None) -> "NoiseModel":
+        """The defaults (or ``base``) overridden by a suite's ``perception:`` mapping.
+
+        Raises :class:`NoiseConfigError` with one line naming the knob, e.g.
+        ``perception: unknown knob 'mis_rate'; did you mean 'miss_rate'?``.
+        """
+        base = base or cls()
+        if mapping is None:
+            return base
+        if not isinstance(mapping, Mapping):
+            raise NoiseConfigError(f"perception: expected a mapping of knobs, got {mapping!r}", file)
+        known = [f.name for f in fields(cls)]
+        for key in mapping:
+            if key not in known:
+                raise NoiseConfigError(f"perception: unknown knob {key!r}{_suggest(str(key), known)}", file)
+        try:
+            return replace(base, **dict(mapping))
+        except NoiseConfigError as exc:
+            raise NoiseConfigError(exc.message, file) from None
+
+    def as_dict(self) -> dict[str, Any]:
+        """Every knob and its value (for docs, result records and snapshots)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["confusions"] = {k: dict(v) for k, v in self.confusions.items()}
+        return out
+
+    # -- the model ------------------------------------------------------------------------
+    def confusion_row(self, true: str) -> dict[str, float]:
+        """``P(label | true)`` over labels, including the true label itself."""
+        if true in self.confusions:
+            row = {k: float(v) for k, v in self.confusions[true].items() if k != true}
+        else:
+            others = sorted(lookalike_group(true) - {true})
+            row = {k: self.confusion_rate / len(others) for k in others} if others else {}
+        row[true] = max(0.0, 1.0 - sum(row.values()))
+        return row
+
+    def distance_factor(self, distance: float):
+        """``f_dist``: 1 up to ``near_range``, linear to ``1 - far_miss`` at ``far_range``."""
+        t = (distance - self.near_range) / (self.far_range - self.near_range)
+        t = min(max(t, 0.0), 1.0) if isinstance(t, float) else t.clip(0.0, 1.0)
+        return 1.0 - self.far_miss * t
+
+    def area_factor(self, area_frac):
+        """``f_area``: 0 below ``min_area_frac``, linear to 1 at ``full_area_frac``."""
+        t = (area_frac - self.min_area_frac) / (self.full_area_frac - self.min_area_frac)
+        return min(max(t, 0.0), 1.0) if isinstance(t, float) else t.clip(0.0, 1.0)
+
+    def detect_probability(self, distance: float, area_frac: float, occlusion: float,
+                           truncated: bool) -> float:
+        """Per-frame probability that a visible object is detected (module docstring)."""
+        p = (1.0 - self.miss_rate) * self.distance_factor(float(distance)) \
+            * self.area_factor(float(area_frac)) * (1.0 - self.occlusion_miss * float(occlusion))
+        if truncated:
+            p *= 1.0 - self.truncation_miss
+        return min(max(p, 0.0), 1.0)
+
+    def mean_score(self, distance: float, area_frac: float, occlusion: float,
+                   truncated: bool) -> float:
+        """Noise-free detector confidence of a correctly labelled object."""
+        s = self.score_max * math.exp(-self.score_decay * max(0.0, float(distance) - self.near_range))
+        s *= math.sqrt(self.area_factor(float(area_frac))) * (1.0 - self.occlusion_score * float(occlusion))
+        if truncated:
+            s *= self.truncation_score
+        return s
+
+    def itm_mean(self, true: str, target: str) -> float:
+        """Mean ITM-like score of an object of category ``true`` for the prompt ``target``."""
+        if true == target:
+            return self.itm_target
+        if true in lookalike_group(target):
+            return self.itm_lookalike
+        return self.itm_other
+
+
+def _suggest(word: str, options) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
