@@ -16,7 +16,7 @@ executive's candidate position mu is), estimated robustly from the visible surfa
 centre of the rectangle whose boundary best fits the visible points' horizontal footprint,
 in the camera's horizontal frame; when only a front face is visible the rectangle is thin,
 and its hidden depth is taken as the visible width capped at ``hidden_depth_cap`` (objects
-are about as deep as they are wide, and rarely deeper than 0.6 m seen from the front), see
+are about as deep as they are wide, and rarely deeper than 0.9 m seen from the front), see
 :func:`estimate_center`. Pixels on the floor (height below
 ``floor_eps``) and pixels far behind the median depth (a mask bleeding onto the wall behind)
 are dropped first.
@@ -82,7 +82,7 @@ def footprint_rectangle(pts: np.ndarray, step_deg: float = 3.0):
 
 
 def estimate_center(along: np.ndarray, right: np.ndarray,
-                    hidden_depth_cap: float = 0.6) -> tuple[float, float] | None:
+                    hidden_depth_cap: float = 0.9) -> tuple[float, float] | None:
     """The object's centre ``(along, right)`` from its visible points (module docstring).
 
     The centre of :func:`footprint_rectangle`: two visible faces (an L) span the whole
@@ -105,7 +105,7 @@ def estimate_center(along: np.ndarray, right: np.ndarray,
 
 
 def project_mask(depth: np.ndarray, mask: np.ndarray, camera: CameraSpec, pose: np.ndarray,
-                 min_points: int = 8, hidden_depth_cap: float = 0.6,
+                 min_points: int = 8, hidden_depth_cap: float = 0.9,
                  max_points: int = 4000, floor_eps: float = 0.05) -> tuple[np.ndarray, float] | None:
     """World ``(x, y)`` of the object under ``mask`` and its horizontal range from the camera.
 
