@@ -9,8 +9,8 @@ worker process:
 2. build the pybullet world of the episode's scene
    (:class:`consistnav_bt.sim.world.PyBulletWorld`, odometry noise from
    ``protocol.odometry_noise``, seeded by the episode's seed) at the episode's start pose,
-   and the shared stack over it (:class:`consistnav_bt.navstack.NavigationStack`, with the
-   suite's ``perception:`` knobs, seeded by the episode's seed);
+   and the shared stack over it (:meth:`consistnav_bt.navstack.NavigationStack.for_world`,
+   with the suite's ``perception:`` knobs, seeded by the episode's seed);
 3. run :func:`consistnav_bt.loop.run_episode` with three ``on_tick`` hooks: the
    :class:`~consistnav_bt.trials.evidence.EvidenceTracker` (the cause rules' inputs), the
    :class:`~consistnav_bt.trials.trace.TraceRecorder` (for ``render``) and, with
@@ -72,7 +72,7 @@ def build_stack(world: Any, suite: Any, seed: int) -> Any:
     """The shared perception-mapping-planning stack over ``world`` (the suite's knobs)."""
     from consistnav_bt.navstack import NavigationStack
 
-    return NavigationStack(world, perception=dict(suite.perception), seed=seed)
+    return NavigationStack.for_world(world, noise=dict(suite.perception), seed=seed)
 
 
 def default_episode_fn(task: Any, context: Any) -> dict:

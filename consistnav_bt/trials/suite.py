@@ -208,9 +208,9 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
         for i, s in enumerate(seeds):
             if not _is_int(s) or s < 0:
                 raise fail(f"scene seed {s!r} is not a non-negative integer", "scenes", "seeds", i)
-        if len(set(seeds)) != len(seeds):
-            dup = next(s for i, s in enumerate(seeds) if s in seeds[:i])
-            raise fail(f"scene seed {dup} appears twice", "scenes", "seeds", seeds.index(dup))
+        for i, s in enumerate(seeds):
+            if s in seeds[:i]:
+                raise fail(f"scene seed {s} appears twice", "scenes", "seeds", i)
         params = scenes.get("params", {}) or {}
         if not isinstance(params, dict):
             raise fail("scenes.params must be a mapping", "scenes", "params")

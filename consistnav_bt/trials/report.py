@@ -1,0 +1,212 @@
+"""Reports over run folders: the paper's Table 2 layout, run comparisons, the cause chart.
+
+- :func:`ablation_rows` / :func:`ablation_markdown`: Table 2 ("Executive ablation"): one
+  row per variant with its PCM / FSEC / SAAC marks, SR and SPL in percent.
+- :func:`comparison_markdown`: any runs side by side: episodes, errors, SR, SPL and the six
+  cause fractions; then SR per target category (:func:`consistnav_bt.trials.metrics.per_category`).
+- :func:`cause_chart`: the failure-cause figure: one horizontal bar per run, stacked by the
+  six outcomes in the paper's order, each segment labelled with its percentage.
+- :func:`write_report`: all of it for a list of run folders, as ``report.md``,
+  ``report.json`` and ``failure_causes.png``.
+
+Numbers come from the records (``episodes.jsonl``), recomputed with the metrics module, so a
+partial run (killed, not yet resumed) reports what it has, and says how many episodes that is.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from consistnav_bt.trials.causes import CAUSES, LABELS
+from consistnav_bt.trials.metrics import per_category, summarize
+from consistnav_bt.trials.store import load_run, write_json_atomic
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A row of Table 2: the tree file and which executive components it has."""
+
+    key: str
+    label: str
+    tree: str
+    pcm: bool
+    fsec: bool
+    saac: bool
+
+
+#: The paper's Table 2, in its order; ``tree`` is resolved under ``trees/``.
+ABLATION: tuple[Variant, ...] = (
+    Variant("non_executive", "Non-executive baseline", "ablation/non_executive.yaml",
+            False, False, False),
+    Variant("pcm", "+ Persistent Candidate Memory", "ablation/pcm.yaml", True, False, False),
+    Variant("pcm_fsec", "+ Finite-State Executive Controller", "ablation/pcm_fsec.yaml",
+            True, True, False),
+    Variant("consistnav", "+ Stability-Aware Action Control", "consistnav.yaml",
+            True, True, True),
+)
+
+
+@dataclass
+class Run:
+    """A run folder read back: its label, ``run.json``, records and recomputed summary."""
+
+    label: str
+    path: Path
+    run: dict
+    records: list[dict]
+    summary: dict
+
+
+def load(path: str | Path, label: str | None = None) -> Run:
+    """Read a run folder (see :func:`consistnav_bt.trials.store.load_run`)."""
+    path = Path(path)
+    run, records = load_run(path)
+    summary = summarize(records, run.get("tree", path.name), run.get("suite", "?"))
+    return Run(label or run.get("tree", path.name), path, run, records, summary)
+
+
+def pct(x: float | None) -> str:
+    """A fraction as a percentage with two decimals (``-`` for None), as in the paper."""
+    return "-" if x is None else f"{100.0 * x:.2f}"
+
+
+def _mark(flag: bool) -> str:
+    return "✓" if flag else "✗"
+
+
+def ablation_rows(runs: dict[str, Run]) -> list[dict]:
+    """Table 2 as data: one dict per variant present in ``runs`` (keyed by variant key)."""
+    rows = []
+    for v in ABLATION:
+        if v.key not in runs:
+            continue
+        s = runs[v.key].summary
+        rows.append({"variant": v.label, "key": v.key, "pcm": v.pcm, "fsec": v.fsec,
+                     "saac": v.saac, "sr": s["sr"], "spl": s["spl"],
+                     "episodes": s["episodes"], "errors": s["errors"],
+                     "failure_causes": s["failure_causes"]})
+    return rows
+
+
+def ablation_markdown(rows: list[dict], suite: str) -> str:
+    """Table 2's layout in Markdown: Variant, PCM, FSEC, SAAC, SR, SPL (percent)."""
+    best_sr = max((r["sr"] for r in rows if r["sr"] is not None), default=None)
+    best_spl = max((r["spl"] for r in rows if r["spl"] is not None), default=None)
+    lines = [f"Executive ablation on `{suite}` under the same stack "
+             f"({rows[0]['episodes'] if rows else 0} episodes per variant).", "",
+             "| Variant | PCM | FSEC | SAAC | SR | SPL |", "|---|:-:|:-:|:-:|--:|--:|"]
+    for r in rows:
+        sr, spl = pct(r["sr"]), pct(r["spl"])
+        if r["sr"] is not None and r["sr"] == best_sr:
+            sr = f"**{sr}**"
+        if r["spl"] is not None and r["spl"] == best_spl:
+            spl = f"**{spl}**"
+        lines.append(f"| {r['variant']} | {_mark(r['pcm'])} | {_mark(r['fsec'])} | "
+                     f"{_mark(r['saac'])} | {sr} | {spl} |")
+    errors = sum(r["errors"] for r in rows)
+    if errors:
+        lines += ["", f"{errors} episode(s) ended in an error and are left out of SR and SPL."]
+    return "\n".join(lines) + "\n"
+
+
+def comparison_markdown(runs: list[Run]) -> str:
+    """Runs side by side (SR, SPL, causes, in percent), then SR per target category."""
+    head = "| Run | Suite | Episodes | Errors | SR | SPL | " + \
+        " | ".join(LABELS[c] for c in CAUSES) + " |"
+    lines = ["## Runs", "", head, "|" + "---|" * (6 + len(CAUSES))]
+    for r in runs:
+        s = r.summary
+        causes = " | ".join(pct(s["failure_causes"][c]) for c in CAUSES)
+        lines.append(f"| {r.label} | {s['suite']} | {s['episodes']} | {s['errors']} | "
+                     f"{pct(s['sr'])} | {pct(s['spl'])} | {causes} |")
+    cats = sorted({t for r in runs for t in per_category(r.records)})
+    if cats:
+        lines += ["", "## SR per target category (episodes in brackets)", "",
+                  "| Run | " + " | ".join(cats) + " |", "|" + "---|" * (1 + len(cats))]
+        for r in runs:
+            pc = per_category(r.records)
+            cells = [f"{pct(pc[c]['sr'])} ({pc[c]['episodes']})" if c in pc else "-" for c in cats]
+            lines.append(f"| {r.label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+#: Colours of the six outcomes in the chart (success green, the failures warm to cool).
+CAUSE_COLORS: dict[str, str] = {
+    "success": "#4caf50", "infeasible": "#9e9e9e", "unstable_commitment": "#e53935",
+    "frontier_exhaustion": "#fb8c00", "timeout": "#8e24aa", "missing_target": "#1e88e5",
+}
+
+
+def cause_chart(runs: list[tuple[str, dict]], path: str | Path, title: str | None = None) -> Path:
+    """The failure-cause figure: one stacked horizontal bar per ``(label, summary)``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 1.2 + 0.55 * len(runs)))
+    labels = [label for label, _ in runs]
+    for row, (_, summary) in enumerate(runs):
+        left = 0.0
+        for cause in CAUSES:
+            frac = summary["failure_causes"].get(cause) or 0.0
+            if frac <= 0:
+                continue
+            ax.barh(row, frac * 100, left=left, color=CAUSE_COLORS[cause], edgecolor="white",
+                    height=0.6)
+            if frac >= 0.04:
+                ax.text(left + frac * 50, row, f"{frac * 100:.1f}", ha="center", va="center",
+                        fontsize=8, color="white")
+            left += frac * 100
+    ax.set_yticks(range(len(runs)), labels)
+    ax.invert_yaxis()
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("episodes (%)")
+    ax.set_title(title or "Failure-cause comparison")
+    handles = [plt.Rectangle((0, 0), 1, 1, color=CAUSE_COLORS[c]) for c in CAUSES]
+    ax.legend(handles, [LABELS[c] for c in CAUSES], ncol=3, fontsize=8, frameon=False,
+              loc="upper center", bbox_to_anchor=(0.5, -0.35 if len(runs) < 3 else -0.2))
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def write_report(dirs: list[str | Path], out: str | Path) -> dict:
+    """``report.md``, ``report.json`` and ``failure_causes.png`` for run folders, in ``out``."""
+    runs = [load(d) for d in dirs]
+    labels = [r.label for r in runs]
+    for i, r in enumerate(runs):  # two runs of one tree: tell them apart by folder
+        if labels.count(r.label) > 1:
+            r.label = f"{r.label} ({r.path.name})"
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    md = "# Trial report\n\n" + comparison_markdown(runs) + \
+        "\n![failure causes](failure_causes.png)\n"
+    (out / "report.md").write_text(md, encoding="utf-8")
+    data = {"runs": [{"label": r.label, "path": str(r.path), "summary": r.summary,
+                      "per_category": per_category(r.records)} for r in runs]}
+    write_json_atomic(out / "report.json", data)
+    cause_chart([(r.label, r.summary) for r in runs], out / "failure_causes.png")
+    return {"markdown": md, "json": data, "dir": out}
+
+
+def write_ablation(runs: dict[str, Run], suite: str, out: str | Path) -> dict:
+    """``table2.md``, ``table2.json`` and ``failure_causes.png`` for an ablation folder."""
+    out = Path(out)
+    rows = ablation_rows(runs)
+    md = ablation_markdown(rows, suite)
+    (out / "table2.md").write_text(md, encoding="utf-8")
+    write_json_atomic(out / "table2.json", {"suite": suite, "rows": rows})
+    cause_chart([(r["variant"], runs[r["key"]].summary) for r in rows],
+                out / "failure_causes.png", title=f"Failure causes on {suite}")
+    return {"markdown": md, "rows": rows}
+
+
+def summary_text(path: str | Path) -> str:
+    """A run folder's ``summary.json`` pretty-printed (for the CLI)."""
+    return json.dumps(json.loads(Path(path).read_text(encoding="utf-8")), indent=2)
