@@ -147,31 +147,34 @@ class CompiledTree:
 
 # -- entry points -----------------------------------------------------------------------------
 def compile_file(path: str | os.PathLike, overrides: dict[str, Any] | None = None,
-                 registry: Registry | None = None) -> CompiledTree:
+                 registry: Registry | None = None, *, check_state_graph: bool = True) -> CompiledTree:
     """Compile a tree file; raises :class:`TreeError` with every problem found.
 
     Args:
         path: the tree file (subtree paths are relative to it).
         overrides: ``--set`` values, ``{param: value}``.
         registry: the leaf types; default :func:`load_registry` ``()``.
+        check_state_graph: run the ``state-graph`` analysis (tests of single node forms, and
+            tools looking at a fragment of an executive, turn it off).
     """
     path_str = str(path)
     diags = Diagnostics()
     text = read_text(Path(path), path_str, diags, code="file-not-found")
     if text is None:
         raise TreeError(diags)
-    return compile_text(text, path=path_str, base_dir=Path(path).parent,
-                        overrides=overrides, registry=registry, _diags=diags)
+    return compile_text(text, path=path_str, base_dir=Path(path).parent, overrides=overrides,
+                        registry=registry, check_state_graph=check_state_graph, _diags=diags)
 
 
 def compile_text(text: str, path: str = "<inline>.yaml", base_dir: str | os.PathLike | None = None,
                  overrides: dict[str, Any] | None = None, registry: Registry | None = None,
-                 _diags: Diagnostics | None = None) -> CompiledTree:
+                 *, check_state_graph: bool = True, _diags: Diagnostics | None = None) -> CompiledTree:
     """Compile a tree given as text (``path`` names it in diagnostics; subtrees are
     relative to ``base_dir``, default the working directory)."""
     registry = registry if registry is not None else load_registry()
     diags = _diags if _diags is not None else Diagnostics()
     compiler = _Compiler(registry, dict(overrides or {}), diags)
+    compiler.check_state_graph = check_state_graph
     try:
         return compiler.run(text, str(path), Path(base_dir) if base_dir is not None else Path("."))
     except RecursionError:
@@ -264,6 +267,7 @@ class _Compiler:
         self.graph = StateGraph()
         self.count = 0
         self.too_large = False
+        self.check_state_graph = True
 
     # -- run ----------------------------------------------------------------------------------
     def run(self, text: str, shown: str, base: Path) -> CompiledTree:
@@ -278,7 +282,7 @@ class _Compiler:
             self.stack.pop()
         self._check_overrides(root_file)
         self.diags.extend(self.registry.problems)
-        if not self.diags.has_errors:
+        if self.check_state_graph and not self.diags.has_errors:
             for f in analyse(self.graph):
                 self.diags.add(f.file, f.line, f.col, "state-graph", f.message)
         if self.diags.has_errors or built is None or scope is None:

@@ -256,6 +256,9 @@ def check_leaf_class(cls: type) -> list[str]:
     problems: list[str] = []
     if not TYPE_NAME.match(cls.__name__):
         problems.append("a leaf type name is CamelCase ([A-Z][A-Za-z0-9]*)")
+    if inspect.isabstract(cls):
+        missing = ", ".join(sorted(getattr(cls, "__abstractmethods__", ()))) or "?"
+        problems.append(f"it does not implement {missing}() (set ABSTRACT = True on a base class)")
     params = getattr(cls, "PARAMS", {})
     if not isinstance(params, dict):
         problems.append("PARAMS must be a dict of name -> Param")
