@@ -1,1 +1,14 @@
-"""The simulated world: scene specs, the apartment generator, the pybullet world, episodes."""
+"""The simulated world: scene specs, the apartment generator, the pybullet world, episodes.
+
+- :mod:`~consistnav_bt.sim.spec` — the scene spec format and its checking YAML loader;
+- :mod:`~consistnav_bt.sim.generator` — the procedural ``apartment`` generator;
+- :mod:`~consistnav_bt.sim.objects` — categories and their primitive shapes;
+- :mod:`~consistnav_bt.sim.world` — :class:`PyBulletWorld` (imports pybullet; load it lazily);
+- :mod:`~consistnav_bt.sim.grid` — the ground-truth navigable grid and geodesic distances;
+- :mod:`~consistnav_bt.sim.episodes` — ObjectNav episodes, view points, success;
+- :mod:`~consistnav_bt.sim.catalog` — spec names and a suite's ``scenes:`` block.
+"""
+
+from consistnav_bt.sim.catalog import scenes_from_suite
+
+__all__ = ["scenes_from_suite"]

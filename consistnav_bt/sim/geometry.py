@@ -147,3 +147,19 @@ def boxes_overlap_depth(a: Box2D, b: Box2D) -> float:
         overlap = min(pa.max(), pb.max()) - max(pa.min(), pb.min())
         depth = min(depth, overlap)
     return float(depth)
+
+
+def segments_blocked(p0: np.ndarray, p1: np.ndarray, boxes: BoxSet) -> np.ndarray:
+    """For ``N`` segments ``p0[k] -> p1[k]`` (``(N, 2)`` each): does any box touch it? ``(N,)`` bool.
+
+    The line-of-sight test of view points: vectorised over segments and boxes at once.
+    """
+    p0 = np.asarray(p0, dtype=float).reshape(-1, 2)
+    p1 = np.asarray(p1, dtype=float).reshape(-1, 2)
+    n, m = len(p0), len(boxes)
+    if m == 0 or n == 0:
+        return np.zeros(n, dtype=bool)
+    a = boxes.to_local(p0).reshape(m * n, 2)
+    b = boxes.to_local(p1).reshape(m * n, 2)
+    half = np.repeat(boxes.half, n, axis=0)
+    return _segments_hit_aabbs(a, b, half).reshape(m, n).any(axis=0)

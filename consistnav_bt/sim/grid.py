@@ -244,3 +244,23 @@ def unreachable_rooms(spec, grid: NavGrid, min_fraction: float = 0.5) -> list[st
         if n == 0 or main[i0:i1 + 1, j0:j1 + 1][free].sum() < min_fraction * n:
             bad.append(r.name)
     return bad
+
+
+def distance_to_cells(grid: NavGrid, targets: np.ndarray) -> np.ndarray:
+    """Geodesic distance from every free cell to the nearest cell of the ``targets`` mask.
+
+    Multi-source fast marching; accurate to about half a cell (the zero level set runs
+    between a target cell and its neighbours). Used to pick episode starts quickly; the
+    episode's own geodesic is then measured exactly with :meth:`NavGrid.geodesic_from`.
+    """
+    targets = targets & grid.free
+    if not targets.any():
+        return np.full(grid.shape, np.inf)
+    phi = np.where(targets, -0.5, 0.5) * grid.res
+    d = skfmm.distance(np.ma.MaskedArray(phi, mask=~grid.free), dx=grid.res, order=1)
+    out = np.ma.filled(d, np.inf).astype(float) + grid.res / 2
+    out[targets] = 0.0
+    lab = grid.labels()
+    reach = np.isin(lab, np.unique(lab[targets]))
+    out[~reach | ~grid.free] = np.inf
+    return out
