@@ -17,7 +17,9 @@ centre of the rectangle whose boundary best fits the visible points' horizontal 
 in the camera's horizontal frame; when only a front face is visible the rectangle is thin,
 and its hidden depth is taken as the visible width capped at ``hidden_depth_cap`` (objects
 are about as deep as they are wide, and rarely deeper than 0.9 m seen from the front), see
-:func:`estimate_center`. Pixels on the floor (height below
+:func:`estimate_center`; the hidden depth is also capped by the gap to the surface right
+behind the object (:func:`background_gap`), so a picture on a wall or a TV against it is
+not pushed into the wall. Pixels on the floor (height below
 ``floor_eps``) and pixels far behind the median depth (a mask bleeding onto the wall behind)
 are dropped first.
 """
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 
 from consistnav_bt.sim.types import CameraSpec
@@ -87,8 +90,8 @@ def estimate_center(along: np.ndarray, right: np.ndarray,
 
     The centre of :func:`footprint_rectangle`: two visible faces (an L) span the whole
     footprint, and a face's horizontal extent does not depend on how much of its height the
-    image cuts off. When the rectangle is thin (only a front face is visible: thinner than
-    half its length), its thin side is extended *away from the camera* to
+    image cuts off. When the rectangle is thin (only a front face or the front arc of a
+    round object is visible: thinner than 0.65 of its length), its thin side is extended *away from the camera* to
     ``min(length, hidden_depth_cap)``.
     """
     if along.size < 3:
@@ -97,7 +100,7 @@ def estimate_center(along: np.ndarray, right: np.ndarray,
     center, axes, extents = footprint_rectangle(pts)
     thin = int(np.argmin(extents))
     length = extents[1 - thin]
-    if extents[thin] < 0.5 * length:
+    if extents[thin] < 0.65 * length:
         depth = max(extents[thin], min(length, hidden_depth_cap))
         away = axes[thin] if axes[thin] @ center >= 0 else -axes[thin]
         center = center + away * (depth - extents[thin]) / 2.0
@@ -123,12 +126,44 @@ def project_mask(depth: np.ndarray, mask: np.ndarray, camera: CameraSpec, pose: 
         rows, cols = rows[::step], cols[::step]
     along, right, height = camera_frame(depth, camera, rows, cols)
     keep = (along <= np.median(along) + 0.75) & (height > floor_eps)
-    center = estimate_center(along[keep], right[keep], hidden_depth_cap)
+    if keep.sum() < 3:
+        return None
+    cap = min(hidden_depth_cap, background_gap(depth, mask, camera, float(along[keep].min()), floor_eps))
+    center = estimate_center(along[keep], right[keep], cap)
     if center is None:
         return None
     a, r = center
     xy = to_world(np.array([a]), np.array([r]), pose)[0]
     return xy, float(math.hypot(a, r))
+
+
+def background_gap(depth: np.ndarray, mask: np.ndarray, camera: CameraSpec, near: float,
+                   floor_eps: float = 0.05, ring_px: int = 4) -> float:
+    """How far behind the object's near surface ``near`` the surface around its mask lies.
+
+    The median along-axis depth of a ``ring_px`` ring of valid, non-floor pixels around
+    the mask, minus ``near`` (inf if the ring has fewer than 10 such pixels). An object
+    cannot extend behind the surface right behind it: a picture on a wall has a gap of a
+    few centimetres, a TV against a wall its own depth, a chair in the open several metres.
+    """
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return math.inf
+    h, w = mask.shape
+    r0, r1 = max(0, rows.min() - ring_px), min(h, rows.max() + ring_px + 1)
+    c0, c1 = max(0, cols.min() - ring_px), min(w, cols.max() + ring_px + 1)
+    crop = mask[r0:r1, c0:c1].astype(np.uint8)
+    kernel = np.ones((2 * ring_px + 1, 2 * ring_px + 1), np.uint8)
+    ring = cv2.dilate(crop, kernel).astype(bool) & ~crop.astype(bool)
+    ring &= valid_depth(depth[r0:r1, c0:c1], camera)
+    rr, cc = np.nonzero(ring)
+    if rr.size < 10:
+        return math.inf
+    along, _, height = camera_frame(depth, camera, rr + r0, cc + c0)
+    behind = along[(height > floor_eps) & (along > near)]
+    if behind.size < 10:
+        return math.inf
+    return float(np.median(behind) - near)
 
 
 def box_mask(shape: tuple[int, int], box: tuple[int, int, int, int]) -> np.ndarray:

@@ -29,7 +29,7 @@ from scipy import ndimage
 
 from consistnav_bt.perception.detection import Detection
 from consistnav_bt.perception.noise import NoiseModel
-from consistnav_bt.perception.projection import valid_depth
+from consistnav_bt.perception.projection import pixel_rays, valid_depth
 from consistnav_bt.sim.types import CameraSpec, Observation
 
 
@@ -48,40 +48,49 @@ class InstanceView:
 
 
 def instance_views(seg: np.ndarray, depth: np.ndarray, camera: CameraSpec,
-                   instances: Mapping[int, str], occluder_margin: float = 0.15) -> list[InstanceView]:
+                   instances: Mapping[int, str], occluder_margin: float = 0.15,
+                   floor_eps: float = 0.05) -> list[InstanceView]:
     """Measure every instance of ``instances`` visible in ``seg``, in instance-id order.
 
     ``distance`` is the median valid depth of the instance's pixels (NaN if none);
-    ``occlusion`` is the share of the instance's box covered by *other* pixels nearer than
-    the instance's own near surface minus ``occluder_margin`` (things in front of it),
-    relative to those pixels plus the instance's own; ``truncated`` means the box touches
+    ``occlusion`` is the number of *other* pixels, in the instance's box grown by a quarter
+    of its size, that are nearer than the instance's own near surface minus
+    ``occluder_margin`` and are not floor (things in front of it), relative to those pixels
+    plus the instance's own; ``truncated`` means the box touches
     the image border.
     """
     h, w = seg.shape
     labels = np.where(seg >= 0, seg.astype(np.int64) + 1, 0)
     slices = ndimage.find_objects(labels)
     valid = valid_depth(depth, camera)
+    _, sv = pixel_rays(camera)
     out: list[InstanceView] = []
     for index, sl in enumerate(slices):
-        iid = index  # label index + 1 - 1
+        iid = index  # slices[k] holds label k + 1, i.e. instance id k
         if sl is None or iid not in instances:
             continue
-        crop_seg = seg[sl]
-        mine = crop_seg == iid
+        mine = seg[sl] == iid
         area = int(mine.sum())
         if area == 0:
             continue
-        crop_depth = depth[sl]
-        crop_valid = valid[sl]
-        own = crop_depth[mine & crop_valid]
+        own = depth[sl][mine & valid[sl]]
+        box = (sl[1].start, sl[0].start, sl[1].stop, sl[0].stop)
+        occluders = 0
         if own.size:
             distance = float(np.median(own))
             near = float(np.percentile(own, 5)) - occluder_margin
+            # The box grown by a quarter of its size: an occluder usually sits beside the
+            # visible part, hiding the rest. Floor pixels (in front of every object) do not count.
+            gr, gc = max(2, (box[3] - box[1]) // 4), max(2, (box[2] - box[0]) // 4)
+            r0, r1 = max(0, box[1] - gr), min(h, box[3] + gr)
+            c0, c1 = max(0, box[0] - gc), min(w, box[2] + gc)
+            d = depth[r0:r1, c0:c1]
             with np.errstate(invalid="ignore"):
-                occluders = int(((~mine) & crop_valid & (crop_depth < near)).sum())
+                height = camera.height_m - sv[r0:r1, None] * d
+                nearer = valid[r0:r1, c0:c1] & (d < near) & (height > floor_eps) & (seg[r0:r1, c0:c1] != iid)
+            occluders = int(nearer.sum())
         else:
-            distance, occluders = float("nan"), 0
-        box = (sl[1].start, sl[0].start, sl[1].stop, sl[0].stop)
+            distance = float("nan")
         truncated = box[0] == 0 or box[1] == 0 or box[2] == w or box[3] == h
         out.append(InstanceView(iid, instances[iid], box, area, area / float(h * w), distance,
                                 occluders / float(occluders + area), truncated))
