@@ -126,6 +126,9 @@ def _inside(xy, rects: Sequence[Rect], pad: float) -> bool:
     return False
 
 
+_RING = np.arange(16) * (2.0 * math.pi / 16)
+
+
 class EuclideanNav:
     """The harness's :class:`~consistnav_bt.planning.nav.NavQuery`: Euclidean distances.
 
@@ -152,19 +155,28 @@ class EuclideanNav:
             return math.inf
         return float(math.hypot(float(goal_xy[0]) - self._xy[0], float(goal_xy[1]) - self._xy[1]))
 
+    def free_mask(self, pts: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`is_free` for points ``(K, 2)``."""
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        x, y = pts[:, 0], pts[:, 1]
+        bx0, by0, bx1, by1 = self._bounds
+        ok = (x >= bx0) & (x <= bx1) & (y >= by0) & (y <= by1)
+        pad = AGENT_RADIUS_M
+        for x0, y0, x1, y1 in self._walls:
+            ok &= ~((x >= x0 - pad) & (x <= x1 + pad) & (y >= y0 - pad) & (y <= y1 + pad))
+        return ok
+
     def distances(self, goals_xy) -> np.ndarray:
         pts = np.asarray(goals_xy, dtype=np.float64).reshape(-1, 2)
         d = np.linalg.norm(pts - self._xy[None, :], axis=1)
-        free = np.array([self.is_free(p) for p in pts], dtype=bool)
-        return np.where(free, d, np.inf)
+        return np.where(self.free_mask(pts), d, np.inf)
 
     def docking_points(self, center_xy, r_min: float, r_max: float) -> np.ndarray:
         c = np.asarray(center_xy, dtype=np.float64)[:2]
         radii = np.unique(np.linspace(r_min, r_max, 3))
-        ang = np.arange(16) * (2.0 * math.pi / 16)
-        pts = np.array([(c[0] + r * math.cos(a), c[1] + r * math.sin(a)) for r in radii for a in ang])
-        free = np.array([self.is_free(p) for p in pts], dtype=bool)
-        pts = pts[free]
+        rr, aa = np.meshgrid(radii, _RING, indexing="ij")
+        pts = np.stack([c[0] + (rr * np.cos(aa)).ravel(), c[1] + (rr * np.sin(aa)).ravel()], axis=1)
+        pts = pts[self.free_mask(pts)]
         if len(pts) == 0:
             return np.zeros((0, 2))
         order = np.argsort(np.linalg.norm(pts - self._xy[None, :], axis=1), kind="stable")
@@ -192,6 +204,8 @@ class Harness:
         self.actions: list[str] = []
         self.collisions: list[int] = []
         self.emitted: list[list[Detection]] = []
+        self._nav: EuclideanNav | None = None
+        self._nav_key: tuple | None = None
 
     # -- World ----------------------------------------------------------------------------
     def reset(self) -> Observation:
@@ -280,7 +294,11 @@ class Harness:
                 self._explored[k] = True
 
     def nav(self) -> EuclideanNav:
-        return EuclideanNav(self.pose[:2], self.script.walls, self.script.bounds)
+        key = (self.step_index, float(self.pose[0]), float(self.pose[1]))
+        if self._nav_key != key:
+            self._nav = EuclideanNav(self.pose[:2], self.script.walls, self.script.bounds)
+            self._nav_key = key
+        return self._nav
 
     def frontiers(self) -> list[Frontier]:
         nav = self.nav()

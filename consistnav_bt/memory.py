@@ -75,7 +75,7 @@ def belief_update(c_hat, y, alpha: float):
 
     Also floored at 0 (the paper only writes the ceiling; a confidence is a fraction).
     """
-    return np.clip(c_hat + alpha * y - NEGATIVE_RATE * alpha * (1.0 - y), 0.0, 1.0)
+    return np.minimum(np.maximum(c_hat + alpha * y - NEGATIVE_RATE * alpha * (1.0 - y), 0.0), 1.0)
 
 
 def negative_update(n, z, beta: float):
@@ -103,7 +103,7 @@ def consistency_score(c_hat, m_plus, m_minus, iota_bar, phi, w_c: float, w_r: fl
     ratio = m_plus / (m_plus + m_minus + eps)
     support = np.minimum(1.0, m_plus / m_saturation)
     raw = w_c * c_hat + w_r * ratio + w_o * support + w_iota * iota_bar - w_f * phi
-    return np.clip(raw, 0.0, 1.0)
+    return np.minimum(np.maximum(raw, 0.0), 1.0)
 
 
 def confidence_tier(c_hat):
@@ -358,18 +358,22 @@ class CandidateMemory:
 
     def _fold_target(self, i: int, y: float, itm: float, t: int) -> None:
         cfg, d = self.config, self._data
-        d["c_hat"][i] = belief_update(d["c_hat"][i], y, cfg.alpha)
-        m = d["m_plus"][i]
-        d["iota_bar"][i] = (d["iota_bar"][i] * m + itm) / (m + 1.0)
+        a = cfg.alpha
+        c = float(d["c_hat"][i]) + a * y - NEGATIVE_RATE * a * (1.0 - y)     # eq. (belief_update)
+        d["c_hat"][i] = 0.0 if c < 0.0 else (1.0 if c > 1.0 else c)
+        m = float(d["m_plus"][i])
+        d["iota_bar"][i] = (float(d["iota_bar"][i]) * m + itm) / (m + 1.0)
         d["m_plus"][i] = m + 1.0
         d["last_update"][i] = t
         d["win_hits"][i] += 1.0
-        d["win_kappa"][i] = max(d["win_kappa"][i], y)
+        if y > d["win_kappa"][i]:
+            d["win_kappa"][i] = y
         d["win_itm_sum"][i] += itm
 
     def _fold_non_target(self, i: int, t: int) -> None:
         cfg, d = self.config, self._data
-        d["c_hat"][i] = belief_update(d["c_hat"][i], 0.0, cfg.alpha)
+        c = float(d["c_hat"][i]) - NEGATIVE_RATE * cfg.alpha            # eq. (belief_update), y = 0
+        d["c_hat"][i] = 0.0 if c < 0.0 else c
         d["m_minus"][i] += 1.0
         d["neg_step"][i] = t
 

@@ -1,0 +1,101 @@
+# ConsistNav, the full executive (paper Table 2, last row: PCM + FSEC + SAAC).
+#
+# One tick is one step: perceive, map, fold detections into the Persistent Candidate Memory
+# (Sec. 3.3), track the active candidate's docking point, then - after the 12-turn initial
+# scan - the Finite-State Executive Controller (Sec. 3.4) writes the subgoal of its intent,
+# the planner proposes an action, StopOnSuccess proposes STOP in SUCCESS only, and the
+# Stability-Aware Action Control guards (Sec. 3.5) correct it before it is emitted.
+#
+# Every threshold of the executive is a param below (override with --set NAME=VALUE); the
+# reasons for each value are in docs/executive.md. Paper values are marked (paper).
+#   consistnav-bt validate trees/consistnav.yaml
+#   consistnav-bt graph trees/consistnav.yaml
+version: 1
+name: consistnav
+description: Full ConsistNav executive (PCM + FSEC + SAAC) over the fixed stack.
+params:
+  # --- Persistent Candidate Memory (Sec. 3.3) ---
+  merge_radius: 0.75    # r_m (m): projection error + large objects' shifting centroids, below chair spacing x 1.2
+  smoothing: 0.3        # lambda of eq. (position_update) (paper)
+  alpha: 0.35           # eq. (belief_update): 3 frames at score 0.8 reach the high tier
+  beta: 0.5             # eq. (belief_update): one verify failure -> phi 0.5, two saturate it
+  w_c: 0.35             # eq. (consistency) weights: positives sum to 1, so s needs all cues
+  w_r: 0.25             #   target ratio m+/(m+ + m-)
+  w_o: 0.20             #   repeated support min(1, m+/6)
+  w_iota: 0.20          #   ITM history
+  w_f: 0.50             #   failure penalty phi: one failure costs 0.25 of s
+  tau_c: 0.15           # eq. (viable_candidates): confidence floor (paper)
+  tau_cons: 0.42        # eq. (viable_candidates): consistency floor (paper)
+  cooldown: 40          # u = t + cooldown after a failure (steps)
+  # --- docking point and eq. (subgoal) ---
+  dock_r_min: 0.5       # docking ring around mu (m), ApexNav's 0.5-0.85 m
+  dock_r_max: 0.85
+  lambda_v: 1.0         # eq. (subgoal): penalty of a visited (abandoned) subgoal region (m)
+  lambda_f: 2.0         # eq. (subgoal): penalty of a failed region (m)
+  # --- FSEC (Sec. 3.4) ---
+  tau_strong: 0.5       # strong top candidate (SEARCH -> SUSPECT) / strong on stall
+  m_persist: 2          # persistent top candidate: seen in 2 frames
+  k_rank: 4             # stable rank: 4 steps at the top
+  r_v: 0.8              # eq. (approach_to_verify): r_v (paper)
+  r_extra: 0.4          # eq. (approach_to_verify): r_extra
+  n_verify: 40          # eq. (approach_to_verify): N_verify (steps of approach)
+  r_stop: 0.28          # eq. (verified_gate): r_stop (paper)
+  tau_conf: 0.30        # eq. (verified_gate): tau_conf (paper)
+  m_obs: 3              # eq. (verified_gate): M_obs
+  tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper)
+  verify_budget: 30     # VERIFY steps before the candidate is failed
+  failover_budget: 3    # candidate switches per episode (failover route 2)
+  # --- SAAC (Sec. 3.5) ---
+  k_s: 12               # K_s: stall after 12 steps without progress
+  eps_d: 0.1            # eps_d (m): d_best must improve by this
+  delta_move: 0.1       # delta_move (m): less is no translation
+  b_r: 12               # B_r: escape budget (steps)
+  b_spin: 6             # B_spin: pure turns in a row (a half turn)
+  margin: 0.5           # minimum translation margin of the anti-spin subgoal (m)
+  scan_turns: 12        # the initial 360-degree scan
+subtrees:
+  initial_scan: subtrees/initial_scan.yaml
+  executive: subtrees/executive.yaml
+  guards: subtrees/stability_guards.yaml
+root:
+  sequence:
+    name: step
+    children:
+      - Perceive
+      - UpdateMaps
+      - UpdateCandidateMemory:
+          merge_radius: $merge_radius
+          smoothing: $smoothing
+          alpha: $alpha
+          beta: $beta
+          w_c: $w_c
+          w_r: $w_r
+          w_o: $w_o
+          w_iota: $w_iota
+          w_f: $w_f
+          tau_c: $tau_c
+          tau_cons: $tau_cons
+          cooldown: $cooldown
+      - TrackActiveCandidate: {dock_r_min: $dock_r_min, dock_r_max: $dock_r_max, eps_d: $eps_d,
+                               lambda_v: $lambda_v, lambda_f: $lambda_f}
+      - selector:
+          name: scan_or_execute
+          children:
+            - subtree: {ref: initial_scan, params: {turns: $scan_turns}}
+            - sequence:
+                name: execute
+                children:
+                  - subtree:
+                      ref: executive
+                      params: {tau_strong: $tau_strong, m_persist: $m_persist, k_rank: $k_rank,
+                               r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify, r_stop: $r_stop,
+                               tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
+                               verify_budget: $verify_budget, failover_budget: $failover_budget}
+                  - PlanAction
+                  - StopOnSuccess
+                  - subtree:
+                      ref: guards
+                      params: {k_s: $k_s, eps_d: $eps_d, delta_move: $delta_move, b_r: $b_r,
+                               b_spin: $b_spin, margin: $margin, tau_strong: $tau_strong,
+                               r_stop: $r_stop}
+      - EmitAction

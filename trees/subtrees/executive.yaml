@@ -1,0 +1,151 @@
+# The Finite-State Executive Controller (paper Sec. 3.4): the seven states as state:
+# branches of one selector, each with its guarded edges (transition: nodes behind condition
+# leaves) and then the subgoal of its intent, written to /plan/subgoal for PlanAction.
+#
+#   SEARCH -> SUSPECT -> APPROACH -> VERIFY -> FINAL_APPROACH -> SUCCESS      eq. (fse_transition)
+#   Q_commit -> FAILOVER -> Q_return                                          eq. (failure_route)
+#
+# Inside a branch the edges are tried in order and the first that holds fires; "Success"
+# closes each edge list so that the branch goes on to its subgoal when no edge fires.
+# Invalidation comes first in every committed state: a candidate that left the viable set
+# (eq. viable_candidates) is given up before anything else is considered.
+# Needs UpdateCandidateMemory and TrackActiveCandidate earlier in the step.
+version: 1
+name: executive
+description: FSEC - seven states, guarded commitment chain and failure loop.
+params:
+  tau_strong: 0.5       # SEARCH -> SUSPECT: a top candidate with c_hat >= this is strong
+  m_persist: 2          # ... or seen in >= this many frames is persistent
+  k_rank: 4             # SUSPECT -> APPROACH: steps at the top of the ranking (stable rank)
+  suspect_budget: 30    # SUSPECT -> FAILOVER after this many steps without either
+  r_v: 0.8              # eq. (approach_to_verify): r_v (paper value), m
+  r_extra: 0.4          # eq. (approach_to_verify): r_extra, m
+  n_verify: 40          # eq. (approach_to_verify): N_verify, steps
+  patience: 20          # APPROACH -> VERIFY when d_best stalls this many steps
+  approach_budget: 150  # APPROACH -> FAILOVER after this many steps
+  r_stop: 0.28          # eq. (verified_gate): r_stop (paper value), m; also the docking radius
+  tau_conf: 0.30        # eq. (verified_gate): tau_conf (paper value)
+  m_obs: 3              # eq. (verified_gate): M_obs
+  tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper value)
+  verify_budget: 30     # VERIFY -> FAILOVER (candidate failed) after this many steps
+  final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
+  recent_steps: 40      # failover route 1 (see failover.yaml)
+  r_close: 1.5          # failover route 1
+  dock_retries: 2       # failover route 1
+  failover_budget: 3    # failover route 2
+subtrees:
+  failover: failover.yaml
+root:
+  selector:
+    name: executive
+    children:
+      - state:
+          is: SEARCH
+          children:
+            - selector:
+                name: search_edges
+                children:
+                  - sequence:
+                      name: strong_or_persistent_top
+                      children:
+                        - TopCandidateStrongOrPersistent: {tau_strong: $tau_strong, m_persist: $m_persist}
+                        - SelectTopCandidate
+                        - transition: {to: SUSPECT, reason: strong_or_persistent}
+                  - Success
+            - selector:
+                name: search_subgoal
+                children:
+                  - FrontierSubgoal
+                  - RecoverySubgoal        # no frontier left: wander away from failed regions
+      - state:
+          is: SUSPECT
+          children:
+            - selector:
+                name: suspect_edges
+                children:
+                  - sequence: [CandidateInvalidated, {transition: {to: FAILOVER, reason: invalidated}}]
+                  - sequence: [ActiveReconfirmed, {transition: {to: APPROACH, reason: reconfirmed}}]
+                  - sequence: [{ActiveStableRank: {k_rank: $k_rank}}, {transition: {to: APPROACH, reason: stable_rank}}]
+                  - sequence: [{StateTimeout: {steps: $suspect_budget}}, {transition: {to: FAILOVER, reason: suspect_timeout}}]
+                  - Success
+            - CandidateSubgoal: {kind: approach}
+      - state:
+          is: APPROACH
+          children:
+            - selector:
+                name: approach_edges
+                children:
+                  - sequence: [CandidateInvalidated, {transition: {to: FAILOVER, reason: invalidated}}]
+                  - sequence:
+                      name: verify_radius
+                      children:
+                        - ApproachToVerify: {r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify}
+                        - BeginVerification
+                        - transition: {to: VERIFY, reason: verify_radius}
+                  - sequence:
+                      name: progress_saturated
+                      children:
+                        - ApproachProgressSaturated: {patience: $patience}
+                        - BeginVerification
+                        - transition: {to: VERIFY, reason: progress_saturated}
+                  - sequence:
+                      name: approach_timeout
+                      children:
+                        - StateTimeout: {steps: $approach_budget}
+                        - MarkActiveFailed
+                        - transition: {to: FAILOVER, reason: approach_timeout}
+                  - Success
+            - CandidateSubgoal: {kind: approach}
+      - state:
+          is: VERIFY
+          children:
+            - selector:
+                name: verify_edges
+                children:
+                  - sequence:
+                      name: verified
+                      children:
+                        - VerifiedGate: {r_stop: $r_stop, tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm}
+                        - RecordVerified
+                        - transition: {to: FINAL_APPROACH, reason: verified}
+                  - sequence:
+                      name: refuted
+                      children:
+                        - CandidateInvalidated
+                        - MarkActiveFailed
+                        - transition: {to: FAILOVER, reason: refuted}
+                  - sequence:
+                      name: verify_timeout
+                      children:
+                        - StateTimeout: {steps: $verify_budget}
+                        - MarkActiveFailed
+                        - transition: {to: FAILOVER, reason: verify_timeout}
+                  - Success
+            - CandidateSubgoal: {kind: verify}
+      - state:
+          is: FINAL_APPROACH
+          children:
+            - selector:
+                name: final_approach_edges
+                children:
+                  - sequence: [{Docked: {r_dock: $r_stop}}, {transition: {to: SUCCESS, reason: docked}}]
+                  - sequence: [CandidateInvalidated, MarkActiveFailed, {transition: {to: FAILOVER, reason: refuted}}]
+                  - sequence: [{StateTimeout: {steps: $final_budget}}, {transition: {to: FAILOVER, reason: dock_timeout}}]
+                  - Success
+            - CandidateSubgoal: {kind: dock}
+      - state:
+          is: FAILOVER
+          children:
+            - CountFailover
+            - subtree:
+                ref: failover
+                params: {recent_steps: $recent_steps, r_close: $r_close,
+                         dock_retries: $dock_retries, failover_budget: $failover_budget}
+            - selector:
+                name: failover_subgoal
+                children:
+                  - CandidateSubgoal: {kind: approach}
+                  - RecoverySubgoal
+      - state:
+          is: SUCCESS
+          children: [HoldPosition]
