@@ -1,0 +1,394 @@
+"""The snapshot recorder: one JSON line per tick of a tree, in a gzip file per episode.
+
+Attach a :class:`SnapshotRecorder` to a :class:`py_trees.trees.BehaviourTree` and every tick
+writes: the tick index and the step, the status of every node that *ran* this tick, the
+executive state ``/exec/state``, the action ``/act/action`` and the blackboard keys that
+changed since the previous tick, each as a :mod:`summary <consistnav_bt.debug.summary>`.
+The file's first line, the header, holds the tree's structure, the text of its tree files
+and the caller's meta (episode id, seed, ...), so a snapshot explains itself without the
+checkout. ``docs/snapshots.md`` describes the format; :mod:`consistnav_bt.debug.reader`
+reads it back.
+
+Which nodes ran
+    The recorder adds a py_trees visitor to the tree (``tree.visitors``). py_trees calls a
+    non-full visitor only for the nodes its tick reached, so the visitor's record *is* the
+    set of nodes that ran, each with the status it returned; every other node is written as
+    not ticked.
+
+Two ways to hook it in (pick one; both record exactly one line per tick)
+    * ``post_tick=True`` (the default): :meth:`attach` also adds a py_trees post-tick handler,
+      so any code that calls ``tree.tick()`` is recorded; the step is read from
+      ``/obs/step``. Use this when you tick the tree yourself.
+    * ``post_tick=False``: call :meth:`on_tick` after each tick, e.g. pass
+      ``on_tick=recorder.on_tick`` to :func:`consistnav_bt.loop.run_episode`. The loop's
+      ``LoopResult.tick_seconds`` then excludes the recording cost. This is what the trial
+      runner uses.
+
+    :meth:`record` is idempotent per tick: a second call before the next tick does nothing.
+
+Change detection is cheap by design
+    The recorder keeps, per key, the previous object, a fingerprint and the summary. A value
+    that is the same object and immutable (str, numbers, None, frozen dataclasses) is
+    unchanged without a look; a same-object array is compared by a CRC of its bytes (of a
+    strided sample above :data:`~consistnav_bt.debug.summary.EXACT_FINGERPRINT_BYTES`); an
+    object with a hashable ``revision`` attribute by that attribute; lists, dicts and objects
+    with ``snapshot()`` by their summary; other objects only by identity. ``/obs/rgb``,
+    ``/obs/depth``, ``/obs/seg`` are never compared: a new frame object is a change. The
+    first tick's ``changed`` holds every key (the baseline).
+
+Flush policy
+    Lines are buffered and written as one gzip member (compression level ``level``, 1 by
+    default) every ``flush_every`` ticks or ``flush_seconds`` seconds, whichever comes first,
+    and on :meth:`close`. The header is written at once. A gzip file may hold many members,
+    so a process killed mid-episode leaves a readable file up to its last flush: at most
+    ``flush_every`` ticks are lost. :meth:`close` adds an end line; a file without it is read
+    with a warning (see :func:`consistnav_bt.debug.reader.read_snapshot`).
+
+Example::
+
+    from consistnav_bt.debug.recorder import SnapshotRecorder
+
+    with SnapshotRecorder("runs/ep3.snap.jsonl.gz", compiled, meta={"episode": "ep3", "seed": 7}) as rec:
+        result = run_episode(compiled.tree, world, stack, target, on_tick=rec.on_tick)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import zlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import py_trees
+
+from consistnav_bt import blackboard
+from consistnav_bt.debug import format as fmt
+from consistnav_bt.debug.summary import (SUMMARY_ONLY, ArrayCapture, capture_array, finish_captures,
+                                         fingerprint, summarise)
+
+_IMMUTABLE = (str, int, float, bool, type(None), bytes, complex)
+
+
+class _TickVisitor(py_trees.visitors.VisitorBase):
+    """Records ``{node.id: status}`` for the nodes a tick reached; ``fresh`` after each tick."""
+
+    def __init__(self) -> None:
+        super().__init__(full=False)
+        self.visited: dict[Any, py_trees.common.Status] = {}
+        self.fresh = False
+
+    def initialise(self) -> None:
+        self.visited = {}
+        self.fresh = False
+
+    def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
+        self.visited[behaviour.id] = behaviour.status
+
+    def finalise(self) -> None:
+        self.fresh = True
+
+
+class ChangeTracker:
+    """Which blackboard keys changed since the last call, and their summaries.
+
+    :meth:`diff` returns ``(changed, removed)``: ``{key: summary}`` for keys that are new or
+    changed, and the sorted keys that disappeared. See the recorder's module docstring for
+    how a change is detected without comparing big values.
+    """
+
+    def __init__(self) -> None:
+        # key -> (object, fingerprint, summary)
+        self._prev: dict[str, tuple[Any, Any, Any]] = {}
+        #: Array captures handed out since the last :meth:`finish` (their summaries are
+        #: computed together, vectorised).
+        self.pending: list[ArrayCapture] = []
+
+    def summary_of(self, value: Any, key: str) -> Any:
+        """The summary of a top-level value; arrays are captured, to be finished later."""
+        if isinstance(value, np.ndarray):
+            captured = capture_array(value, force_sample=key in SUMMARY_ONLY)
+            if isinstance(captured, ArrayCapture):
+                self.pending.append(captured)
+            return captured
+        return summarise(value, key)
+
+    def finish(self) -> None:
+        """Compute the summaries of all pending array captures."""
+        if self.pending:
+            finish_captures(self.pending)
+            self.pending = []
+
+    def diff(self, store: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        prev = self._prev
+        now: dict[str, tuple[Any, Any, Any]] = {}
+        changed: dict[str, Any] = {}
+        kept = 0
+        for key, value in store.items():
+            old = prev.get(key)
+            if old is None:
+                entry, is_change = (value, fingerprint(value, key), self.summary_of(value, key)), True
+            else:
+                kept += 1
+                if old[0] is value:
+                    entry, is_change = self._same_object(key, value, old)
+                else:
+                    entry, is_change = self._new_object(key, value, old)
+            now[key] = entry
+            if is_change:
+                changed[key] = entry[2]
+        removed = sorted(k for k in prev if k not in store) if kept < len(prev) else []
+        self._prev = now
+        return changed, removed
+
+    def _same_object(self, key: str, value: Any, old: tuple) -> tuple[tuple, bool]:
+        """The entry for a value that is the object seen last tick (maybe mutated in place)."""
+        if _is_immutable(value) or _is_opaque(value):
+            return old, False
+        token = fingerprint(value, key)
+        if token is not None:
+            if token == old[1]:
+                return old, False
+            return (value, token, self.summary_of(value, key)), True
+        summary = summarise(value, key)
+        return (value, token, summary), summary != old[2]
+
+    def _new_object(self, key: str, value: Any, old: tuple) -> tuple[tuple, bool]:
+        """The entry for a key that now holds a different object than last tick."""
+        token = fingerprint(value, key)
+        if type(token) is tuple and token[0] == "list":
+            token = None  # a new list: compare its summary (item identities say nothing)
+        if isinstance(value, np.ndarray):
+            if key in SUMMARY_ONLY:
+                return (value, token, self.summary_of(value, key)), True  # a new frame is a change
+            if token is not None and token == old[1]:
+                return (value, token, old[2]), False
+            summary = self.summary_of(value, key)
+            if token is None and type(summary) is list and summary == old[2]:
+                return (value, token, summary), False  # a small array with the same values
+            return (value, token, summary), True
+        summary = summarise(value, key)
+        if summary == old[2] and (_is_immutable(value) or not _is_opaque(value)):
+            return (value, token, summary), False
+        return (value, token, summary), True
+
+
+def _is_immutable(value: Any) -> bool:
+    cls = type(value)
+    if cls in _IMMUTABLE_TYPES or isinstance(value, _IMMUTABLE):
+        return True
+    params = getattr(cls, "__dataclass_params__", None)
+    return params is not None and params.frozen
+
+
+_IMMUTABLE_TYPES = frozenset(_IMMUTABLE)
+
+
+def _is_opaque(value: Any) -> bool:
+    """An object the summary can only name by type: compare it by identity alone."""
+    if isinstance(value, (list, tuple, dict, np.ndarray)) or hasattr(type(value), "__dataclass_fields__"):
+        return False
+    if getattr(value, "revision", None) is not None:
+        return False
+    return not callable(getattr(value, "snapshot", None))
+
+
+class SnapshotRecorder:
+    """Record every tick of ``tree`` to the snapshot file ``path`` (gzip JSON Lines).
+
+    Args:
+        path: the file to write (parent folders are created); ``.snap.jsonl.gz`` by
+            convention.
+        tree: a :class:`py_trees.trees.BehaviourTree`, or a compiled tree (anything with a
+            ``.tree`` BehaviourTree, such as :func:`consistnav_bt.tree.compile_file`'s
+            result, whose ``.sources`` and ``.name`` are then used as defaults).
+        sources: ``{path: text}`` of the tree files, stored in the header.
+        meta: JSON-able facts about the run (episode id, seed, tree name, ...), stored in
+            the header; ``tree`` defaults to the tree's name.
+        post_tick: also record from a post-tick handler (see the module docstring).
+        flush_every, flush_seconds: the flush policy (see the module docstring).
+        level: gzip compression level, 1 (fast) to 9 (small).
+
+    Use :meth:`attach` / :meth:`close`, or the recorder as a context manager.
+    """
+
+    def __init__(self, path: str | os.PathLike, tree: Any, sources: dict[str, str] | None = None,
+                 meta: dict[str, Any] | None = None, *, post_tick: bool = True,
+                 flush_every: int = 50, flush_seconds: float = 2.0, level: int = 1):
+        compiled_name = None
+        if not isinstance(tree, py_trees.trees.BehaviourTree) and isinstance(
+                getattr(tree, "tree", None), py_trees.trees.BehaviourTree):
+            if sources is None:
+                sources = dict(getattr(tree, "sources", None) or {})
+            compiled_name = getattr(tree, "name", None)
+            tree = tree.tree
+        if not isinstance(tree, py_trees.trees.BehaviourTree):
+            raise TypeError(f"SnapshotRecorder needs a py_trees BehaviourTree or a compiled tree, "
+                            f"got {type(tree).__name__}")
+        if flush_every < 1:
+            raise ValueError("flush_every must be at least 1")
+        self.path = Path(path)
+        self.tree = tree
+        self.sources = {str(k): str(v) for k, v in (sources or {}).items()}
+        self.meta = dict(meta or {})
+        self.meta.setdefault("tree", compiled_name or tree.root.name)
+        self.post_tick = post_tick
+        self.flush_every = flush_every
+        self.flush_seconds = flush_seconds
+        self.level = level
+        #: Ticks recorded so far (the next tick's index).
+        self.ticks = 0
+        self._nodes = fmt.tree_nodes(tree.root)
+        self._index = {n.id: i for i, n in enumerate(self._nodes)}
+        self._codes = fmt.STATUS_CODES
+        self._visitor = _TickVisitor()
+        self._tracker = ChangeTracker()
+        self._buffer: list[dict[str, Any]] = []
+        self._file = None
+        self._last_flush = 0.0
+        self._attached = False
+        self._closed = False
+
+    # -- lifecycle ------------------------------------------------------------------------
+    def header(self) -> dict[str, Any]:
+        """The header line: format, version, tree structure, sources and meta."""
+        return {
+            "format": fmt.FORMAT,
+            "version": fmt.VERSION,
+            "tree": {"name": str(self.meta.get("tree")), "nodes": fmt.tree_structure(self.tree.root)},
+            "sources": self.sources,
+            "meta": summarise(self.meta),
+        }
+
+    def attach(self) -> SnapshotRecorder:
+        """Open the file, write the header and start recording the tree's ticks."""
+        if self._closed:
+            raise RuntimeError(f"snapshot recorder for {self.path} is closed")
+        if self._attached:
+            return self
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "wb")
+        self._file.write(_gzip_member(_line(self.header()), self.level))
+        self._file.flush()
+        self._last_flush = time.monotonic()
+        self.tree.visitors.append(self._visitor)
+        if self.post_tick:
+            self.tree.add_post_tick_handler(self._post_tick)
+        self._attached = True
+        return self
+
+    def close(self, error: BaseException | None = None) -> None:
+        """Write the buffered ticks and the end line, close the file and detach. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        if not self._attached:
+            return
+        self._detach()
+        end: dict[str, Any] = {"end": True, "ticks": self.ticks}
+        if error is not None:
+            end["error"] = f"{type(error).__name__}: {error}"[:200]
+        self._buffer.append(end)
+        self.flush()
+        self._file.close()
+
+    def discard(self) -> None:
+        """Close and delete the file (e.g. ``--snapshots failures`` after a success)."""
+        self.close()
+        try:
+            self.path.unlink()
+        except FileNotFoundError:
+            pass
+
+    def __enter__(self) -> SnapshotRecorder:
+        return self.attach()
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(error=exc)
+
+    def _detach(self) -> None:
+        if self._visitor in self.tree.visitors:
+            self.tree.visitors.remove(self._visitor)
+        if self._post_tick in self.tree.post_tick_handlers:
+            self.tree.post_tick_handlers.remove(self._post_tick)
+
+    # -- recording ------------------------------------------------------------------------
+    def _post_tick(self, tree: py_trees.trees.BehaviourTree) -> None:
+        self.record()
+
+    def on_tick(self, step: int, store: dict | None = None) -> None:
+        """The :func:`consistnav_bt.loop.run_episode` hook: record the tick just done."""
+        self.record(step)
+
+    def record(self, step: int | None = None) -> dict[str, Any] | None:
+        """Record the tick that just finished and return its line as a dict.
+
+        Returns None (and writes nothing) if no tick has finished since the last call.
+        ``step`` defaults to ``/obs/step``. The array summaries in the returned dict are
+        computed at the next flush (until then they are ``ArrayCapture`` placeholders); the
+        dict is complete after :meth:`flush` or :meth:`close`.
+        """
+        if not self._visitor.fresh or self._file is None or self._closed:
+            return None
+        self._visitor.fresh = False
+        store = blackboard.storage()
+        codes = [fmt.NOT_TICKED] * len(self._nodes)
+        index = self._index
+        for uid, status in self._visitor.visited.items():
+            i = index.get(uid)
+            if i is not None:
+                codes[i] = self._codes.get(status, "I")
+        changed, removed = self._tracker.diff(store)
+        if step is None:
+            step = store.get("/obs/step", self.ticks)
+        line: dict[str, Any] = {
+            "tick": self.ticks,
+            "step": summarise(step),
+            "state": summarise(store.get("/exec/state")),
+            "action": summarise(store.get("/act/action")),
+            "status": "".join(codes),
+            "changed": changed,
+        }
+        if removed:
+            line["removed"] = removed
+        self._buffer.append(line)
+        self.ticks += 1
+        if len(self._buffer) >= self.flush_every or time.monotonic() - self._last_flush >= self.flush_seconds:
+            self.flush()
+        return line
+
+    def flush(self) -> None:
+        """Write the buffered ticks as one complete gzip member and flush the file.
+
+        The buffered ticks' array summaries are computed here, together (see
+        :class:`~consistnav_bt.debug.summary.ArrayCapture`), then every line is encoded.
+        """
+        self._last_flush = time.monotonic()
+        if not self._buffer or self._file is None:
+            return
+        self._tracker.finish()
+        data = b"".join(_line(_finished(line)) for line in self._buffer)
+        self._buffer.clear()
+        self._file.write(_gzip_member(data, self.level))
+        self._file.flush()
+
+
+def _finished(line: dict[str, Any]) -> dict[str, Any]:
+    """Replace the line's array captures by their (now computed) summaries, in place."""
+    changed = line.get("changed")
+    if changed:
+        for key, value in changed.items():
+            if type(value) is ArrayCapture:
+                changed[key] = value.summary
+    return line
+
+
+def _gzip_member(data: bytes, level: int) -> bytes:
+    comp = zlib.compressobj(level, zlib.DEFLATED, 31)
+    return comp.compress(data) + comp.flush()
+
+
+def _line(obj: dict[str, Any]) -> bytes:
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode("utf-8") + b"\n"

@@ -1,0 +1,328 @@
+"""Summaries: any blackboard value as a small, JSON-safe description.
+
+A snapshot cannot store a 240x320 RGB frame every tick, nor a planner object; it stores a
+*summary* of each value, small enough to read in a terminal and to write in a few
+microseconds. :func:`summarise` maps a value to plain JSON (``None``, ``bool``, ``int``,
+``float``, ``str``, lists and string-keyed dicts) by these rules:
+
+============================== ===============================================================
+value                          summary
+============================== ===============================================================
+None, bool, int, str           itself (a str longer than :data:`MAX_STR` is cut, ``...`` added)
+float                          itself; NaN and infinities as the strings ``"NaN"``,
+                               ``"Infinity"``, ``"-Infinity"`` (JSON has no such numbers)
+numpy scalar                   the Python scalar, by the rules above
+ndarray, at most               its values as (nested) lists, e.g. a pose ``[1.0, 2.5, 0.3]``
+:data:`SMALL_ARRAY` elements
+larger ndarray                 ``{"$type": "ndarray", "shape", "dtype", "min", "max", "mean"}``
+                               over the finite values, plus ``"nonfinite": count`` when some are
+                               NaN/inf; arrays over :data:`SAMPLE_ABOVE` elements (and every
+                               value of a :data:`SUMMARY_ONLY` key) are measured on an evenly
+                               strided sample of about :data:`SAMPLE_SIZE` elements and say
+                               ``"sampled": true``
+object with ``snapshot()``     ``{"$type": class name, "snapshot": snapshot()}``, made JSON-safe
+                               by :func:`json_safe` but not shortened: the object chose what is
+                               worth keeping (the candidate memory returns a small table)
+list, tuple                    up to :data:`MAX_ITEMS` items: the list of item summaries; longer:
+                               ``{"$type": "list", "len", "head": first 3, "tail": last 2}``
+dict                           ``{key: summary}`` (keys as strings), the first :data:`MAX_KEYS`
+                               keys; longer dicts add ``"$more": count``
+dataclass instance             ``{"$type": class name, field: summary, ...}``
+anything else                  ``{"$type": class name}``
+============================== ===============================================================
+
+Nesting deeper than :data:`MAX_DEPTH` ends in ``{"$type": class name}``. A value whose
+``snapshot()`` raises is summarised as ``{"$type": ..., "error": "..."}``: recording never
+stops an episode.
+
+:func:`fingerprint` is the cheap change test the recorder uses for a value that is the same
+object as on the previous tick (it may have been mutated in place).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+import zlib
+from typing import Any
+
+import numpy as np
+
+#: Arrays with at most this many elements are written as plain lists of values.
+SMALL_ARRAY = 16
+#: Arrays with more elements than this are measured on a strided sample.
+SAMPLE_ABOVE = 16_384
+#: About how many elements a sampled array's statistics are computed from.
+SAMPLE_SIZE = 1_024
+#: Same-object arrays up to this many bytes are compared by a CRC of all their bytes.
+EXACT_FINGERPRINT_BYTES = 131_072
+#: Keys whose values are big images: always sampled, never listed, compared by identity.
+SUMMARY_ONLY: frozenset[str] = frozenset({"/obs/rgb", "/obs/depth", "/obs/seg"})
+#: Lists and tuples longer than this are written as length, head and tail.
+MAX_ITEMS = 8
+#: Dicts keep their first this-many keys.
+MAX_KEYS = 32
+#: :func:`json_safe` keeps lists up to this long.
+MAX_SAFE_ITEMS = 256
+#: Strings are cut to this many characters.
+MAX_STR = 200
+#: Containers nested deeper than this are summarised by their type name only.
+MAX_DEPTH = 5
+
+_SCALARS = (bool, int, str, type(None))
+
+
+def summarise(value: Any, key: str | None = None) -> Any:
+    """The JSON-safe summary of ``value`` (see the module docstring for the rules).
+
+    ``key`` is the blackboard key the value lives under; keys in :data:`SUMMARY_ONLY` are
+    always summarised by statistics on a sample, whatever their size.
+    """
+    if key is not None and key in SUMMARY_ONLY and isinstance(value, np.ndarray):
+        return array_summary(value, force_sample=True)
+    return _summarise(value, 0)
+
+
+def _summarise(value: Any, depth: int) -> Any:
+    if isinstance(value, _SCALARS):
+        if isinstance(value, str) and len(value) > MAX_STR:
+            return value[:MAX_STR] + "..."
+        return value
+    if isinstance(value, float):
+        return json_float(float(value))
+    if isinstance(value, np.ndarray):
+        return array_summary(value)
+    if isinstance(value, np.generic):
+        return _summarise(value.item(), depth)
+    if depth >= MAX_DEPTH:
+        return {"$type": type(value).__name__}
+    snap = getattr(value, "snapshot", None)
+    if callable(snap) and not isinstance(value, type):
+        try:
+            return {"$type": type(value).__name__, "snapshot": json_safe(snap())}
+        except Exception as exc:  # noqa: BLE001 - a broken snapshot() must not stop an episode
+            return {"$type": type(value).__name__, "error": f"snapshot() raised {type(exc).__name__}: {exc}"[:MAX_STR]}
+    if isinstance(value, (list, tuple)):
+        return list_summary(value, depth)
+    if isinstance(value, dict):
+        out: dict[str, Any] = {}
+        for i, (k, v) in enumerate(value.items()):
+            if i == MAX_KEYS:
+                out["$more"] = len(value) - MAX_KEYS
+                break
+            out[str(k)] = _summarise(v, depth + 1)
+        return out
+    if dataclasses.is_dataclass(value):
+        out = {"$type": type(value).__name__}
+        for f in dataclasses.fields(value):
+            out[f.name] = _summarise(getattr(value, f.name, None), depth + 1)
+        return out
+    return {"$type": type(value).__name__}
+
+
+def json_safe(value: Any, depth: int = 0) -> Any:
+    """``value`` as plain JSON, without shortening (lists up to :data:`MAX_SAFE_ITEMS` items).
+
+    For what an object's own ``snapshot()`` returns: numpy scalars become Python scalars,
+    arrays and tuples lists, dict keys strings, non-finite floats strings; anything else
+    is summarised by :func:`summarise`'s rules.
+    """
+    if isinstance(value, _SCALARS):
+        return value
+    if isinstance(value, float):
+        return json_float(float(value))
+    if isinstance(value, np.generic):
+        return json_safe(value.item(), depth)
+    if depth >= MAX_DEPTH + 2:
+        return {"$type": type(value).__name__}
+    if isinstance(value, (list, tuple)):
+        if len(value) > MAX_SAFE_ITEMS:
+            return list_summary(value, depth)
+        return [json_safe(v, depth + 1) for v in value]
+    if isinstance(value, dict):
+        return {str(k): json_safe(v, depth + 1) for k, v in value.items()}
+    if isinstance(value, np.ndarray) and value.size <= MAX_SAFE_ITEMS and value.dtype.kind in "biuf":
+        return _json_list(value.tolist())
+    return _summarise(value, depth + 1)
+
+
+def json_float(x: float) -> float | str:
+    """A float as JSON allows it: finite floats unchanged, else ``"NaN"``/``"Infinity"``/``"-Infinity"``."""
+    if math.isfinite(x):
+        return x
+    if x != x:
+        return "NaN"
+    return "Infinity" if x > 0 else "-Infinity"
+
+
+def list_summary(items: list | tuple, depth: int = 0) -> Any:
+    """A list: short ones item by item, long ones as ``{"$type": "list", "len", "head", "tail"}``."""
+    if len(items) <= MAX_ITEMS:
+        return [_summarise(v, depth + 1) for v in items]
+    return {
+        "$type": "list",
+        "len": len(items),
+        "head": [_summarise(v, depth + 1) for v in items[:3]],
+        "tail": [_summarise(v, depth + 1) for v in items[-2:]],
+    }
+
+
+class ArrayCapture:
+    """An array's summary, captured now and computed later, many at once.
+
+    :func:`capture_array` copies what the statistics need (the array's values, or its strided
+    sample) so the array may change afterwards; :func:`finish_captures` then computes the
+    statistics of many captures with a few vectorised numpy calls, grouped by dtype and
+    length. The recorder captures at each tick and finishes at each flush: one numpy call per
+    statistic per group instead of per array per tick. ``summary`` holds the result.
+    """
+
+    __slots__ = ("head", "data", "summary")
+
+    def __init__(self, head: dict[str, Any], data: np.ndarray):
+        self.head = head
+        self.data = data
+        self.summary: dict[str, Any] | None = None
+
+
+def capture_array(arr: np.ndarray, force_sample: bool = False) -> Any:
+    """A finished summary (small, empty or non-numeric arrays) or an :class:`ArrayCapture`."""
+    dtype = arr.dtype
+    kind = dtype.kind
+    size = arr.size
+    if size <= SMALL_ARRAY and not force_sample and kind in "biuf":
+        return _json_list(arr.tolist())
+    name = _DTYPE_NAMES.get(dtype)
+    if name is None:
+        name = _DTYPE_NAMES.setdefault(dtype, str(dtype))
+    head: dict[str, Any] = {"$type": "ndarray", "shape": list(arr.shape), "dtype": name}
+    if size == 0 or kind not in "biuf":
+        return head
+    if force_sample or size > SAMPLE_ABOVE:
+        head["sampled"] = True
+        data = arr.reshape(-1)[:: max(1, size // SAMPLE_SIZE)].copy()
+    else:
+        data = arr.ravel().copy() if arr.flags.c_contiguous else arr.reshape(-1)
+        if data.base is arr:
+            data = data.copy()
+    if kind == "b":
+        data = data.view(np.uint8)
+    return ArrayCapture(head, data)
+
+
+def finish_captures(captures: list[ArrayCapture]) -> None:
+    """Compute the statistics of every capture (see :func:`array_summary`) into ``.summary``."""
+    groups: dict[tuple[Any, int], list[ArrayCapture]] = {}
+    for c in captures:
+        if c.summary is None:
+            groups.setdefault((c.data.dtype, c.data.size), []).append(c)
+    for (dtype, n), members in groups.items():
+        block = np.stack([c.data for c in members]) if len(members) > 1 else members[0].data[None, :]
+        if dtype.kind == "f":
+            finite = np.isfinite(block)
+            counts = finite.sum(axis=1)
+            if counts.min() < n:
+                block = np.where(finite, block, np.nan)
+                with np.errstate(all="ignore"), warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    lo, hi = np.nanmin(block, axis=1), np.nanmax(block, axis=1)
+                    total = np.nansum(block, axis=1, dtype=np.float64)
+            else:
+                lo, hi = block.min(axis=1), block.max(axis=1)
+                total = block.sum(axis=1, dtype=np.float64)
+            los, his, totals, cnts = lo.tolist(), hi.tolist(), total.tolist(), counts.tolist()
+            for c, a, b, t, k in zip(members, los, his, totals, cnts):
+                out = dict(c.head)
+                if k < n:
+                    out["nonfinite"] = n - k
+                if k:
+                    out["min"] = _sig(a)
+                    out["max"] = _sig(b)
+                    out["mean"] = _sig(t / k)
+                c.summary = out
+        else:
+            los = block.min(axis=1).tolist()
+            his = block.max(axis=1).tolist()
+            totals = block.sum(axis=1, dtype=np.float64).tolist()
+            for c, a, b, t in zip(members, los, his, totals):
+                out = dict(c.head)
+                out["min"], out["max"], out["mean"] = a, b, _sig(t / n)
+                c.summary = out
+        for c in members:
+            c.data = None  # free the copy
+
+
+def _sig(x: float) -> float | str:
+    """A float to 6 significant digits (JSON-safe)."""
+    return float(f"{x:.6g}") if math.isfinite(x) else json_float(x)
+
+
+def array_summary(arr: np.ndarray, force_sample: bool = False) -> Any:
+    """An ndarray: small ones as lists, others as shape, dtype and statistics.
+
+    Statistics (min, max, mean) are over the finite values, to 6 significant digits;
+    ``nonfinite`` counts the NaN and infinite ones when there are any. Arrays over
+    :data:`SAMPLE_ABOVE` elements (or with ``force_sample``) are measured on an evenly
+    strided sample of about :data:`SAMPLE_SIZE` elements and say ``"sampled": true``.
+    """
+    captured = capture_array(arr, force_sample)
+    if isinstance(captured, ArrayCapture):
+        finish_captures([captured])
+        return captured.summary
+    return captured
+
+
+_DTYPE_NAMES: dict[np.dtype, str] = {}
+
+
+def _json_list(values: Any) -> Any:
+    """Replace non-finite floats inside (nested) lists from ``ndarray.tolist()``."""
+    if isinstance(values, list):
+        return [_json_list(v) for v in values]
+    if isinstance(values, float):
+        return json_float(values)
+    return values
+
+
+def fingerprint(value: Any, key: str | None = None) -> Any:
+    """A cheap token that changes when a value that is the same object changes in place.
+
+    For arrays: shape, dtype and a CRC-32 of the bytes (of a strided sample above
+    :data:`EXACT_FINGERPRINT_BYTES`, so an in-place edit of a huge array between sample
+    points goes unseen; write a new array to be sure it is recorded); arrays of at most
+    :data:`SMALL_ARRAY` elements get None (their summary is their values, compared exactly).
+    Keys in :data:`SUMMARY_ONLY` are images replaced every step: their token is constant, so
+    only a new object counts as a change. For a list: its length and the identities of its
+    first and last items (an append, a pop or a replaced end item is seen; an item edited in
+    place is not). For an object with a hashable ``revision`` attribute, that attribute.
+    For anything else, None, meaning "compare the summaries".
+    """
+    cls = type(value)
+    if cls is list:
+        return ("list", len(value), id(value[0]), id(value[-1])) if value else ("list", 0)
+    if cls is np.ndarray:
+        if key is not None and key in SUMMARY_ONLY:
+            return ("image",)
+        if value.size <= SMALL_ARRAY or value.dtype.hasobject:
+            return None
+        data = value
+        if value.nbytes > EXACT_FINGERPRINT_BYTES:
+            flat = value.reshape(-1)
+            data = flat[:: max(1, flat.size // (4 * SAMPLE_SIZE))]
+        if not data.flags.c_contiguous:
+            data = np.ascontiguousarray(data)
+        return (value.shape, value.dtype.str, zlib.crc32(data.view(np.uint8).reshape(-1)))
+    if cls in _PLAIN:
+        return None
+    revision = getattr(value, "revision", None)
+    if revision is not None:
+        try:
+            hash(revision)
+        except TypeError:
+            return None
+        return ("revision", revision)
+    return None
+
+
+_PLAIN = frozenset({dict, tuple, str, int, float, bool, type(None)})

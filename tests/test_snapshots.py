@@ -1,0 +1,474 @@
+"""Tick snapshots: the recorder, the summaries, the reader and damaged files.
+
+Trees are built by hand in py_trees (no compiler): composites, standard leaves and small
+Leaf subclasses defined here that write the executive's keys.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import json
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import py_trees
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from py_trees.common import Status
+
+from consistnav_bt import blackboard
+from consistnav_bt.behaviour import Leaf
+from consistnav_bt.debug import format as fmt
+from consistnav_bt.debug.reader import SnapshotError, decompress_members, read_snapshot
+from consistnav_bt.debug.recorder import ChangeTracker, SnapshotRecorder
+from consistnav_bt.debug.summary import SAMPLE_ABOVE, fingerprint, summarise
+from consistnav_bt.loop import run_episode
+from consistnav_bt.sim.types import CameraSpec, Observation
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# -- a small tree ---------------------------------------------------------------------------
+class Table:
+    """An object with snapshot(), mutated in place, like the candidate memory."""
+
+    def __init__(self):
+        self.rows = []
+
+    def snapshot(self):
+        return {"size": len(self.rows), "columns": ["id", "score"], "rows": [list(r) for r in self.rows]}
+
+
+class Observe(Leaf):
+    READS = ("/obs/step",)
+    WRITES = ("/obs/rgb", "/obs/depth", "/obs/pose", "/memory/pcm", "/memory/scores")
+
+    def __init__(self, name=None):
+        super().__init__(name)
+        self.table = Table()
+        self.scores = np.zeros(40)
+
+    def update(self):
+        step = self.read("/obs/step")
+        self.write("/obs/rgb", np.full((24, 32, 3), step % 256, dtype=np.uint8))
+        depth = np.full((24, 32), 1.0 + step, dtype=np.float32)
+        depth[0, 0] = np.nan
+        self.write("/obs/depth", depth)
+        self.write("/obs/pose", np.array([0.25 * step, 0.0, 0.0]))
+        if step % 2 == 0:
+            self.table.rows.append((step, 0.5))  # in place, every other tick
+        self.write("/memory/pcm", self.table)
+        if step == 3:
+            self.scores[7] = 1.0  # in place, once
+        self.write("/memory/scores", self.scores)
+        return Status.SUCCESS
+
+
+class Decide(Leaf):
+    """FAILURE at step 2; VERIFY from step 3; STOP at step 5."""
+
+    READS = ("/obs/step", "/exec/state")
+    WRITES = ("/exec/state", "/exec/entered_step", "/exec/transitions", "/act/action", "/exec/active")
+    FORCES = (("*", "VERIFY"),)
+
+    def update(self):
+        step = self.read("/obs/step")
+        if step == 3:
+            self.transition("VERIFY", "test")
+            self.write("/exec/active", 4)
+        self.write("/act/action", "STOP" if step == 5 else "FORWARD")
+        return Status.FAILURE if step == 2 else Status.SUCCESS
+
+
+def build_tree():
+    root = py_trees.composites.Selector("root", memory=False, children=[
+        py_trees.composites.Sequence("work", memory=False, children=[Observe(), Decide()]),
+        py_trees.behaviours.Success("fallback"),
+    ])
+    return py_trees.trees.BehaviourTree(root)
+
+
+def record(path, ticks=6, **kwargs):
+    """Tick a fresh tree ``ticks`` times with a recorder; returns (lines, visited per tick)."""
+    blackboard.reset()
+    store = blackboard.storage()
+    tree = build_tree()
+    watcher = py_trees.visitors.SnapshotVisitor()  # py_trees' own account of what ran
+    tree.visitors.append(watcher)
+    nodes = fmt.tree_nodes(tree.root)
+    lines, visited = [], []
+    with SnapshotRecorder(path, tree, meta={"episode": "e1", "seed": 3}, post_tick=False, **kwargs) as rec:
+        for step in range(ticks):
+            store["/obs/step"] = step
+            tree.tick()
+            lines.append(rec.record())
+            assert rec.record() is None  # once per tick
+            visited.append({i: watcher.visited[n.id] for i, n in enumerate(nodes) if n.id in watcher.visited})
+    return lines, visited
+
+
+# -- round trip -----------------------------------------------------------------------------
+def test_write_then_read_gives_the_same_ticks(tmp_path):
+    path = tmp_path / "ep.snap.jsonl.gz"
+    lines, visited = record(path)
+    snap = read_snapshot(path)
+    assert snap.warning is None and snap.complete
+    assert [t.to_line() for t in snap.ticks] == lines
+    # statuses agree with py_trees' SnapshotVisitor, tick by tick
+    for tick, seen in zip(snap.ticks, visited):
+        for node in snap.nodes:
+            expected = fmt.STATUS_CODES[seen[node.id]] if node.id in seen else fmt.NOT_TICKED
+            assert tick.status[node.id] == expected
+    names = [n.name for n in snap.nodes]
+    assert names == ["root", "work", "Observe", "Decide", "fallback"]
+    assert snap.nodes[0].children == (1, 4) and snap.nodes[0].kind == "selector_without_memory"
+    assert snap.meta["episode"] == "e1" and snap.meta["seed"] == 3 and snap.tree_name == "root"
+    # fallback runs only when work fails (step 2)
+    assert [t.status_of(4) for t in snap.ticks] == ["NOT_TICKED"] * 2 + ["SUCCESS"] + ["NOT_TICKED"] * 3
+    assert snap.ticks[2].status_of(3) == "FAILURE"
+    assert [t.state for t in snap.ticks] == ["SEARCH"] * 3 + ["VERIFY"] * 3
+    assert [t.action for t in snap.ticks][-1] == "STOP"
+
+
+def test_the_file_is_standard_gzip_json_lines(tmp_path):
+    path = tmp_path / "ep.snap.jsonl.gz"
+    record(path)
+    with gzip.open(path, "rt", encoding="utf-8") as f:
+        rows = [json.loads(line) for line in f]
+    assert rows[0]["format"] == fmt.FORMAT and rows[0]["version"] == fmt.VERSION
+    assert [r["tick"] for r in rows[1:-1]] == list(range(6))
+    assert rows[-1] == {"end": True, "ticks": 6}
+
+
+def test_changed_holds_only_what_changed(tmp_path):
+    path = tmp_path / "ep.snap.jsonl.gz"
+    record(path)
+    ticks = read_snapshot(path).ticks
+    first = ticks[0].changed
+    assert {"/exec/state", "/obs/rgb", "/memory/pcm", "/episode/id"} - set(first) == {"/episode/id"}
+    assert "/exec/state" in first  # tick 0 is the baseline: every key
+    # the state changes at tick 3 only; /exec/active is written at tick 3 only
+    assert [("/exec/state" in t.changed) for t in ticks[1:]] == [False, False, True, False, False]
+    assert [("/exec/active" in t.changed) for t in ticks[1:]] == [False, False, True, False, False]
+    # the candidate table is mutated in place on even steps: seen through snapshot()
+    assert [("/memory/pcm" in t.changed) for t in ticks[1:]] == [False, True, False, True, False]
+    assert ticks[4].changed["/memory/pcm"]["snapshot"]["rows"] == [[0, 0.5], [2, 0.5], [4, 0.5]]
+    # an array mutated in place once (step 3) is seen by its fingerprint
+    assert [("/memory/scores" in t.changed) for t in ticks[1:]] == [False, False, True, False, False]
+    # a new pose array each tick with new values; images are new frames each tick
+    assert all("/obs/pose" in t.changed and "/obs/rgb" in t.changed for t in ticks)
+    assert ticks[3].changed["/obs/pose"] == [0.75, 0.0, 0.0]
+    depth = ticks[1].changed["/obs/depth"]
+    assert depth["shape"] == [24, 32] and depth["sampled"] is True and depth["min"] == 2.0
+    assert depth["nonfinite"] >= 1
+
+
+def test_change_tracker_on_values_written_directly():
+    tracker = ChangeTracker()
+    log = [1, 2]
+    counters = {"k": 1}
+    store = {"/a/list": log, "/a/dict": counters, "/a/num": 1.5, "/a/gone": "x", "/a/arr": np.arange(50.0)}
+    changed, removed = tracker.diff(store)
+    assert set(changed) == set(store) and removed == []
+    tracker.finish()
+    assert tracker.diff(store) == ({}, [])
+    log.append(3)
+    counters["k"] = 2
+    store["/a/num"] = 1.5  # same value: no change
+    store["/a/arr"] = np.arange(50.0)  # a new array with the same bytes: no change
+    del store["/a/gone"]
+    changed, removed = tracker.diff(store)
+    assert set(changed) == {"/a/list", "/a/dict"} and removed == ["/a/gone"]
+    assert changed["/a/list"] == [1, 2, 3] and changed["/a/dict"] == {"k": 2}
+
+
+def test_both_hooks_record_one_line_per_tick_and_on_tick_works_with_the_loop(tmp_path):
+    class World:
+        camera = CameraSpec(width=8, height=6)
+
+        def __init__(self):
+            self.t = 0
+
+        def obs(self):
+            return Observation(rgb=np.zeros((6, 8, 3), np.uint8), depth=np.ones((6, 8), np.float32),
+                               seg=np.zeros((6, 8), np.int32), pose=np.array([self.t, 0.0, 0.0]))
+
+        def reset(self):
+            return self.obs()
+
+        def step(self, action):
+            self.t += 1
+            return self.obs()
+
+    tree = build_tree()
+    path = tmp_path / "loop.snap.jsonl.gz"
+    with SnapshotRecorder(path, tree) as rec:  # post-tick handler and on_tick together
+        result = run_episode(tree, World(), stack=None, target="chair", max_steps=20, on_tick=rec.on_tick)
+    snap = read_snapshot(path)
+    assert result.steps == 6 and len(snap) == 6 and snap.warning is None
+    assert [t.step for t in snap.ticks] == list(range(6))
+    assert snap.ticks[0].changed["/episode/target"] == "chair"
+    assert tree.visitors == [] and tree.post_tick_handlers == []  # close detaches
+
+    tree = build_tree()
+    path2 = tmp_path / "loop2.snap.jsonl.gz"
+    with SnapshotRecorder(path2, tree, post_tick=False) as rec:
+        run_episode(tree, World(), stack=None, target="chair", max_steps=20, on_tick=rec.on_tick)
+    assert [t.status for t in read_snapshot(path2)] == [t.status for t in snap.ticks]
+
+
+def test_header_carries_sources_types_and_positions_of_a_compiled_tree(tmp_path):
+    tree = build_tree()
+    tree.root.children[0].source = ("trees/t.yaml", 7, 5)
+    tree.root.children[0].node_type = "sequence"
+    compiled = SimpleNamespace(tree=tree, sources={"trees/t.yaml": "version: 1\nname: t\n"}, name="t")
+    path = tmp_path / "c.snap.jsonl.gz"
+    blackboard.reset()
+    with SnapshotRecorder(path, compiled, meta={"seed": 1}):
+        tree.tick()
+    snap = read_snapshot(path)
+    assert snap.sources == {"trees/t.yaml": "version: 1\nname: t\n"}
+    assert snap.tree_name == "t" and snap.meta["tree"] == "t"
+    assert snap.nodes[1].source == ("trees/t.yaml", 7, 5) and snap.nodes[1].type == "sequence"
+    assert snap.nodes[2].source is None and snap.nodes[2].type == "Observe"
+
+
+def test_discard_removes_the_file(tmp_path):
+    path = tmp_path / "d.snap.jsonl.gz"
+    blackboard.reset()
+    tree = build_tree()
+    rec = SnapshotRecorder(path, tree).attach()
+    tree.tick()
+    rec.discard()
+    assert not path.exists() and tree.visitors == []
+
+
+def test_recorder_rejects_what_is_not_a_tree(tmp_path):
+    with pytest.raises(TypeError, match="BehaviourTree"):
+        SnapshotRecorder(tmp_path / "x.gz", py_trees.behaviours.Success("s"))
+
+
+# -- summaries ------------------------------------------------------------------------------
+@dataclasses.dataclass
+class Spec:
+    width: int
+    fov: float
+
+
+class Broken:
+    def snapshot(self):
+        raise RuntimeError("boom")
+
+
+def test_summaries_follow_the_documented_rules():
+    assert summarise(float("nan")) == "NaN" and summarise(float("-inf")) == "-Infinity"
+    assert summarise(np.float32(0.5)) == 0.5 and summarise(np.int64(3)) == 3 and summarise(np.bool_(True)) is True
+    assert summarise(np.array([1.0, np.nan, np.inf])) == [1.0, "NaN", "Infinity"]
+    big = summarise(np.arange(100, dtype=np.float32))
+    assert big == {"$type": "ndarray", "shape": [100], "dtype": "float32", "min": 0.0, "max": 99.0, "mean": 49.5}
+    huge = summarise(np.ones(SAMPLE_ABOVE + 1))
+    assert huge["sampled"] is True and huge["mean"] == 1.0
+    assert summarise(np.full(40, np.nan))["nonfinite"] == 40
+    assert summarise(list(range(20))) == {"$type": "list", "len": 20, "head": [0, 1, 2], "tail": [18, 19]}
+    assert summarise((1, "a")) == [1, "a"]
+    assert summarise({1: {"x": [np.float64(2.0)]}}) == {"1": {"x": [2.0]}}
+    assert summarise(Spec(320, 79.0)) == {"$type": "Spec", "width": 320, "fov": 79.0}
+    assert summarise(object()) == {"$type": "object"}
+    assert summarise(Broken())["error"].startswith("snapshot() raised RuntimeError")
+    assert summarise("x" * 500).endswith("...") and len(summarise("x" * 500)) == 203
+    assert summarise({str(i): i for i in range(40)})["$more"] == 8
+
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=20),
+    lambda inner: st.lists(inner, max_size=12) | st.dictionaries(st.text(max_size=5), inner, max_size=6)
+    | st.tuples(inner, inner),
+    max_leaves=30,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(json_values)
+def test_every_summary_is_strict_json(value):
+    json.dumps(summarise(value), allow_nan=False)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=17, max_size=200))
+def test_array_statistics_are_over_the_finite_values(values):
+    arr = np.array(values, dtype=np.float32)
+    s = summarise(arr)
+    json.dumps(s, allow_nan=False)
+    finite = arr[np.isfinite(arr)]
+    assert s.get("nonfinite", 0) == arr.size - finite.size
+    if finite.size:
+        assert s["min"] == pytest.approx(float(finite.min()), rel=1e-5, abs=1e-30)
+        assert s["max"] == pytest.approx(float(finite.max()), rel=1e-5, abs=1e-30)
+
+
+def test_fingerprint_sees_in_place_edits_of_arrays():
+    a = np.zeros(1000)
+    before = fingerprint(a)
+    a[500] = 1.0
+    assert fingerprint(a) != before
+    assert fingerprint(np.zeros((240, 320)), "/obs/depth") == fingerprint(np.ones((240, 320)), "/obs/depth")
+
+
+# -- damaged files --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """A 30-tick snapshot flushed every 4 ticks (many gzip members), its bytes and ticks."""
+    path = tmp_path_factory.mktemp("snap") / "ep.snap.jsonl.gz"
+    record(path, ticks=30, flush_every=4)
+    raw = path.read_bytes()
+    ticks = [t.to_line() for t in read_snapshot(path).ticks]
+    header_end = _first_member_end(raw)
+    return raw, ticks, header_end
+
+
+def _first_member_end(raw: bytes) -> int:
+    import zlib
+    d = zlib.decompressobj(31)
+    d.decompress(raw)
+    return len(raw) - len(d.unused_data)
+
+
+def _read_cut(tmp_path, data: bytes):
+    p = tmp_path / "cut.snap.jsonl.gz"
+    p.write_bytes(data)
+    warnings = []
+    snap = read_snapshot(p, on_warning=warnings.append)
+    return snap, warnings
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(frac=st.floats(0.0, 1.0, exclude_max=True))
+def test_a_file_cut_at_any_byte_reads_to_its_last_whole_tick(recorded, tmp_path, frac):
+    raw, ticks, header_end = recorded
+    cut = header_end + int(frac * (len(raw) - header_end))
+    snap, warnings = _read_cut(tmp_path, raw[:cut])
+    assert len(warnings) == 1 and snap.warning == warnings[0] and "\n" not in warnings[0]
+    assert str(tmp_path / "cut.snap.jsonl.gz") in warnings[0]
+    got = [t.to_line() for t in snap.ticks]
+    assert got == ticks[: len(got)]
+    # everything in the complete members before the cut is kept
+    text, _ = decompress_members(raw[:cut])
+    whole_lines = text.count(b"\n") - 1  # minus the header
+    assert len(got) == min(whole_lines, len(ticks))
+
+
+def test_cuts_at_several_offsets_including_member_boundaries(recorded, tmp_path):
+    raw, ticks, header_end = recorded
+    for cut in (header_end, header_end + 1, len(raw) // 2, len(raw) - 30, len(raw) - 1):
+        snap, warnings = _read_cut(tmp_path, raw[:cut])
+        assert len(warnings) == 1, cut
+        assert [t.to_line() for t in snap.ticks] == ticks[: len(snap.ticks)]
+    snap, warnings = _read_cut(tmp_path, raw)
+    assert warnings == [] and len(snap) == 30
+
+
+def test_a_cut_inside_the_header_is_an_error(recorded, tmp_path):
+    raw, _, header_end = recorded
+    for cut in (1, 2, 10, header_end // 2):
+        with pytest.raises(SnapshotError) as info:
+            _read_cut(tmp_path, raw[:cut])
+        assert "cut.snap.jsonl.gz" in str(info.value) and "\n" not in str(info.value)
+    # only the gzip trailer missing: the header is whole, no tick follows
+    snap, warnings = _read_cut(tmp_path, raw[:header_end - 1])
+    assert len(snap) == 0 and len(warnings) == 1 and "no ticks" in warnings[0]
+
+
+@pytest.mark.parametrize("tail", [b"garbage!", b"\x1f\x8b\x08\x00garbage", b"\n\n", b"{\"tick\": 99}\n"])
+def test_garbage_at_the_end_keeps_every_tick_with_one_warning(recorded, tmp_path, tail):
+    raw, ticks, _ = recorded
+    snap, warnings = _read_cut(tmp_path, raw + tail)
+    assert len(warnings) == 1
+    assert [t.to_line() for t in snap.ticks] == ticks
+
+
+def test_corrupt_bytes_in_the_middle_read_to_the_damage(recorded, tmp_path):
+    raw, ticks, header_end = recorded
+    damaged = bytearray(raw)
+    mid = (header_end + len(raw)) // 2
+    damaged[mid:mid + 40] = b"\x00" * 40
+    snap, warnings = _read_cut(tmp_path, bytes(damaged))
+    assert len(warnings) == 1
+    got = [t.to_line() for t in snap.ticks]
+    assert 0 < len(got) < len(ticks) and got == ticks[: len(got)]
+
+
+def test_a_gunzipped_snapshot_reads_too(recorded, tmp_path):
+    raw, ticks, _ = recorded
+    plain, _ = decompress_members(raw)
+    snap, warnings = _read_cut(tmp_path, plain)
+    assert warnings == [] and [t.to_line() for t in snap.ticks] == ticks
+
+
+@pytest.mark.parametrize("content, needle", [
+    (b"", "empty"),
+    (b"hello world\n", "not gzip"),
+    (gzip.compress(b"just some text\n"), "not a consistnav-bt snapshot header"),
+    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 2}\n'), "version 2"),
+    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 1, "tree": {"nodes": 3}}\n'), "malformed"),
+    (gzip.compress(b"no newline"), "no header line"),
+])
+def test_a_file_that_is_not_a_snapshot_is_a_one_line_error(tmp_path, content, needle):
+    p = tmp_path / "bad.snap.jsonl.gz"
+    p.write_bytes(content)
+    with pytest.raises(SnapshotError) as info:
+        read_snapshot(p)
+    msg = str(info.value)
+    assert msg.startswith(str(p) + ": error[") and needle in msg and "\n" not in msg
+
+
+def test_a_missing_file_is_a_one_line_error(tmp_path):
+    with pytest.raises(SnapshotError, match=r"no such file") as info:
+        read_snapshot(tmp_path / "nope.gz")
+    assert str(tmp_path / "nope.gz") in str(info.value)
+
+
+def test_a_killed_process_leaves_a_file_readable_to_its_last_flush(tmp_path):
+    path = tmp_path / "killed.snap.jsonl.gz"
+    script = textwrap.dedent(f"""
+        import os, sys
+        sys.path.insert(0, {str(ROOT)!r})
+        import py_trees
+        from consistnav_bt import blackboard
+        from consistnav_bt.debug.recorder import SnapshotRecorder
+        tree = py_trees.trees.BehaviourTree(py_trees.composites.Sequence("s", memory=False,
+            children=[py_trees.behaviours.Success("a"), py_trees.behaviours.Failure("b")]))
+        blackboard.reset()
+        rec = SnapshotRecorder({str(path)!r}, tree, flush_every=10, flush_seconds=1e9).attach()
+        for step in range(37):
+            blackboard.storage()["/obs/step"] = step
+            tree.tick()
+        os._exit(9)  # no close(), no atexit: as if killed
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 9, proc.stderr
+    warnings = []
+    snap = read_snapshot(path, on_warning=warnings.append)
+    assert len(snap) == 30 and len(warnings) == 1 and "no end line" in warnings[0]
+    assert snap.ticks[-1].status == "FSF"
+
+
+def test_bytes_per_tick_of_the_benchmark_tree_stay_small(tmp_path):
+    """The size half of the benchmark, as a test (timing stays in the benchmark itself)."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from benchmarks.bench_snapshots import measure
+
+    r = measure(ticks=200, block=50, path=tmp_path / "bench.snap.jsonl.gz")
+    assert r["ticks_recorded"] == 200
+    assert r["bytes_per_tick"] < 600, r
+    snap = read_snapshot(tmp_path / "bench.snap.jsonl.gz")
+    assert snap.warning is None and len(snap) == 200 and len(snap.nodes) == r["nodes"] >= 35
+    assert not math.isnan(r["overhead"])
