@@ -55,6 +55,7 @@ DEFAULTS: dict[str, Any] = {
     "band_min": 0.12,
     "band_max": 1.7,
     "agent_radius": AGENT_RADIUS_M,
+    "clearance_m": 0.07,
     "plan_factor": 2,
     "plan_margin_m": 1.5,
     "frontier_min_size": 8,
@@ -89,7 +90,7 @@ class NavigationStack:
                                       band_min=p["band_min"], band_max=p["band_max"])
         self.values = ValueMap(self.occupancy.shape, self.camera.hfov_deg)
         self.planner = GeodesicPlanner(self.occupancy, agent_radius=p["agent_radius"], factor=f,
-                                       margin_m=p["plan_margin_m"])
+                                       margin_m=p["plan_margin_m"], clearance_m=p["clearance_m"])
         self.pose = np.zeros(3)
         self.stats: dict[str, int] = {k: 0 for k in (
             "frames", "empty_frames", "no_depth_frames", "nonfinite_depth_frames",

@@ -1,7 +1,8 @@
 """The geodesic planner: fast-marching distances on the inflated occupancy grid.
 
-**Grids.** The occupancy grid (0.05 m) is *inflated* by the agent's radius (a disc kernel,
-``cv2.dilate``): a cell is blocked if an obstacle lies within ``agent_radius`` of its centre,
+**Grids.** The occupancy grid (0.05 m) is *inflated* by the agent's radius plus a small
+clearance (a disc kernel, ``cv2.dilate``): a cell is blocked if an obstacle lies within
+``agent_radius + clearance_m`` of its centre,
 so the agent's centre may go wherever a cell is not blocked. The planning grid is that
 inflated grid max-pooled by ``factor`` (default 2, i.e. 0.1 m cells): a planning cell is
 blocked if any of its fine cells is. Unknown space is *not* blocked: the planner is
@@ -101,7 +102,10 @@ class GeodesicPlanner:
 
     Args:
         occupancy: the map it plans on (its ``frame`` must be set before planning).
-        agent_radius: metres; the inflation radius (0.18 m, DESIGN.md).
+        agent_radius: metres (0.18 m, DESIGN.md).
+        clearance_m: extra inflation beyond the radius (0.07 m): the discrete agent turns
+            30 degrees and moves 0.25 m straight, so it strays a few centimetres from the
+            path and would clip corners planned at exactly its radius.
         factor: planning cell = ``factor`` occupancy cells (2: 0.1 m).
         margin_m: unknown space added around the explored area in a field's window.
         snap_radius_m: a blocked source/goal/start is moved to the nearest free planning
@@ -109,7 +113,7 @@ class GeodesicPlanner:
     """
 
     def __init__(self, occupancy: OccupancyMap, agent_radius: float = 0.18, factor: int = 2,
-                 margin_m: float = 1.5, snap_radius_m: float = 1.0):
+                 margin_m: float = 1.5, snap_radius_m: float = 1.0, clearance_m: float = 0.07):
         if occupancy.shape[0] % factor or occupancy.shape[1] % factor:
             raise ValueError(f"occupancy grid {occupancy.shape} is not divisible by factor {factor}")
         self.occ = occupancy
@@ -118,7 +122,8 @@ class GeodesicPlanner:
         self.margin_m = float(margin_m)
         self.snap_radius_m = float(snap_radius_m)
         self.resolution = occupancy.resolution * self.factor
-        k = agent_radius / occupancy.resolution
+        self.clearance_m = float(clearance_m)
+        k = (agent_radius + clearance_m) / occupancy.resolution
         n = int(math.ceil(k))
         yy, xx = np.mgrid[-n:n + 1, -n:n + 1]
         self.kernel = ((xx ** 2 + yy ** 2) <= k * k).astype(np.uint8)
@@ -290,16 +295,28 @@ class GeodesicPlanner:
         pts = self.frame.to_world(cells)
         return np.vstack([start, pts[1:-1], goal_xy_s]) if len(pts) > 1 else np.vstack([start, goal_xy_s])
 
-    def agent_field(self, agent_xy: np.ndarray) -> DistanceField | None:
-        """The field from the agent, cached per agent cell and planner version."""
+    def agent_field(self, agent_xy: np.ndarray, extra: np.ndarray | None = None) -> DistanceField | None:
+        """The field from the agent, cached per agent cell and planner version.
+
+        The cached field is reused if it also covers every point of ``extra`` (goals the
+        caller will look up); otherwise it is recomputed on a window that includes them.
+        """
         self.sync()
         rc = tuple(int(v) for v in self.frame.to_cell(np.asarray(agent_xy, float)))
         f = self._agent_field
         if f is not None and f.version == self.version and self._agent_rc == rc:
-            return f
-        self._agent_field = self.field_from(agent_xy)
+            if extra is None or self._covers(f, extra):
+                return f
+            extra = np.vstack([extra, self.frame.to_world(np.array([[f.window.r0, f.window.c0],
+                                                                   [f.window.r1 - 1, f.window.c1 - 1]]))])
+        self._agent_field = self.field_from(agent_xy, extra=extra)
         self._agent_rc = rc
         return self._agent_field
+
+    def _covers(self, field: DistanceField, xy: np.ndarray) -> bool:
+        rc = self.frame.to_cell(np.atleast_2d(xy))
+        w = field.window
+        return bool(np.all((rc[:, 0] >= w.r0) & (rc[:, 0] < w.r1) & (rc[:, 1] >= w.c0) & (rc[:, 1] < w.c1)))
 
 
 class GeodesicNav:
@@ -312,8 +329,8 @@ class GeodesicNav:
     def agent_xy(self) -> np.ndarray:
         return self._agent.copy()
 
-    def _field(self) -> DistanceField | None:
-        return self.planner.agent_field(self._agent)
+    def _field(self, goals: np.ndarray | None = None) -> DistanceField | None:
+        return self.planner.agent_field(self._agent, extra=goals)
 
     def distance(self, goal_xy: np.ndarray) -> float:
         return float(self.distances(np.atleast_2d(goal_xy))[0])
@@ -322,7 +339,8 @@ class GeodesicNav:
         goals = np.atleast_2d(np.asarray(goals_xy, dtype=float))
         if len(goals) == 0:
             return np.zeros(0)
-        return self.planner.distances(self._field(), goals)
+        inside = goals[self.planner.frame.inside(self.planner.frame.to_cell(goals))]
+        return self.planner.distances(self._field(inside if len(inside) else None), goals)
 
     def is_free(self, xy: np.ndarray) -> bool:
         return bool(self.planner.is_free_xy(np.asarray(xy, float))[0])
