@@ -35,7 +35,8 @@ from multiprocessing.connection import wait
 from typing import Any, Callable, Iterable
 
 from consistnav_bt.errors import InputError
-from consistnav_bt.trials.worker import EpisodeContext, EpisodeFn, dead_worker_record, run_guarded
+from consistnav_bt.trials.worker import (EpisodeContext, EpisodeFn, dead_worker_record,
+                                         run_guarded, warm_up_worker)
 
 OnResult = Callable[[dict], None]
 
@@ -45,6 +46,7 @@ BACKENDS = ("local", "ray")
 def _worker_main(conn: Any, episode_fn: EpisodeFn, context: EpisodeContext) -> None:
     """A pool worker: receive a task, send back its record, until told to stop (None)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    warm_up_worker(episode_fn, context)
     while True:
         try:
             task = conn.recv()
@@ -150,6 +152,18 @@ def _ray_module() -> Any:
     return ray
 
 
+_RAY_WARM: set[str] = set()
+
+
+def _ray_episode(episode_fn: EpisodeFn, task: Any, context: EpisodeContext) -> dict:
+    """A Ray task: warm the worker process up once, then run the episode guarded."""
+    key = f"{getattr(episode_fn, '__module__', '')}.{getattr(episode_fn, '__qualname__', '')}"
+    if key not in _RAY_WARM:
+        warm_up_worker(episode_fn, context)
+        _RAY_WARM.add(key)
+    return run_guarded(episode_fn, task, context)
+
+
 def run_ray(tasks: Iterable[Any], episode_fn: EpisodeFn, context: EpisodeContext,
             on_result: OnResult, workers: int = 1, address: str | None = None) -> None:
     """Run ``tasks`` as Ray tasks (see the module docstring)."""
@@ -173,7 +187,7 @@ def run_ray(tasks: Iterable[Any], episode_fn: EpisodeFn, context: EpisodeContext
                              code="bad-backend") from None
         started = True
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(run_guarded)
+        remote = ray.remote(num_cpus=1, max_retries=0)(_ray_episode)
         fn_ref = ray.put(episode_fn)
         ctx_ref = ray.put(context)
         refs = {remote.remote(fn_ref, task, ctx_ref): task for task in tasks}

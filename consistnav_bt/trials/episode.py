@@ -5,7 +5,8 @@ worker process:
 
 1. compile the tree file with the run's ``--set`` overrides
    (:func:`consistnav_bt.tree.compile_file`), fresh for each episode so no leaf state
-   leaks from one episode into the next;
+   leaks from one episode into the next (the leaf registry, which only maps names to
+   classes, is loaded once per worker: loading it is 300 ms, compiling 1 ms);
 2. build the pybullet world of the episode's scene
    (:class:`consistnav_bt.sim.world.PyBulletWorld`, odometry noise from
    ``protocol.odometry_noise``, seeded by the episode's seed) at the episode's start pose,
@@ -25,6 +26,7 @@ clock or the order of episodes, so the fields are the same on any backend.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from pathlib import Path
@@ -68,6 +70,25 @@ def candidate_points(store: dict, limit: int = 64) -> list:
             for m, c, f in zip(mu, c_hat, failed)]
 
 
+@functools.lru_cache(maxsize=4)
+def worker_registry(home: str | None) -> Any:
+    """The leaf registry for ``home`` (built-in ``behaviours/`` and the user's), once per process."""
+    from consistnav_bt import paths
+    from consistnav_bt.tree import load_registry
+
+    paths.set_home(home)
+    return load_registry()
+
+
+def warm_up(context: Any) -> None:
+    """Import the simulator and load the registry before the first episode (called once by
+    each worker), so that cost (about 0.7 s) is not billed to an episode's setup."""
+    import consistnav_bt.navstack  # noqa: F401
+    import consistnav_bt.sim.world  # noqa: F401
+
+    worker_registry(getattr(context, "home", None))
+
+
 def build_stack(world: Any, suite: Any, seed: int) -> Any:
     """The shared perception-mapping-planning stack over ``world`` (the suite's knobs)."""
     from consistnav_bt.navstack import NavigationStack
@@ -87,7 +108,8 @@ def default_episode_fn(task: Any, context: Any) -> dict:
     suite = context.suite
     episode = task.spec
     scene = task.scene_spec
-    compiled = compile_file(context.tree_path, overrides=dict(context.overrides))
+    compiled = compile_file(context.tree_path, overrides=dict(context.overrides),
+                            registry=worker_registry(getattr(context, "home", None)))
     world = PyBulletWorld(scene, CameraSpec(),
                           odometry_noise=float(suite.protocol.get("odometry_noise", 0.0)),
                           seed=task.seed)
@@ -170,3 +192,7 @@ def default_episode_fn(task: Any, context: Any) -> dict:
         raise
     finally:
         world.close()
+
+
+#: Workers call ``episode_fn.warm_up(context)`` once, if the episode function has one.
+default_episode_fn.warm_up = warm_up

@@ -34,6 +34,7 @@ from typing import Any
 
 import yaml
 
+from consistnav_bt import paths
 from consistnav_bt.errors import InputError
 from consistnav_bt.trials import plan as planning
 from consistnav_bt.trials.backends import BACKENDS, run_backend
@@ -137,7 +138,8 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
         context = EpisodeContext(tree_path=str(tree_path.resolve()), overrides=overrides,
                                  suite=suite, out_dir=str(Path(out_dir).resolve()),
                                  snapshots=snapshots, cause_params=cause_params or CauseParams(),
-                                 options=dict(options or {}))
+                                 options=dict(options or {}),
+                                 home=str(paths.home()) if paths.home() else None)
         with TrialProgress(len(tasks), done, label=label or run_id["tree"],
                            enabled=progress) as bar:
             def on_result(record: dict) -> None:

@@ -2,7 +2,9 @@
 
 An *episode function* has the signature ``episode_fn(task, context) -> dict``: it runs the
 :class:`~consistnav_bt.trials.plan.EpisodeTask` and returns the record's fields (see
-:mod:`consistnav_bt.trials.record`), everything but ``failure_cause``. The default one,
+:mod:`consistnav_bt.trials.record`), everything but ``failure_cause``. It may carry a
+``warm_up(context)`` attribute, which each worker calls once before its first episode
+(:func:`warm_up_worker`; imports and caches that should not be billed to an episode). The default one,
 :func:`consistnav_bt.trials.episode.default_episode_fn`, compiles the tree and drives the
 pybullet world; tests and benchmarks inject their own (it must be a module-level function
 so that worker processes and Ray can import it).
@@ -49,6 +51,7 @@ class EpisodeContext:
         options: free-form settings for an injected episode function (the synthetic
             episode of :mod:`consistnav_bt.trials.synthetic` reads its work size and
             fault injection from here).
+        home: the user's content folder (``--home``), re-applied in each worker process.
     """
 
     tree_path: str
@@ -58,6 +61,7 @@ class EpisodeContext:
     snapshots: str = "none"
     cause_params: CauseParams = field(default_factory=CauseParams)
     options: dict = field(default_factory=dict)
+    home: str | None = None
 
     @property
     def max_steps(self) -> int:
@@ -73,6 +77,18 @@ class EpisodeContext:
 
 
 EpisodeFn = Callable[[Any, EpisodeContext], dict]
+
+
+def warm_up_worker(episode_fn: EpisodeFn, context: EpisodeContext) -> None:
+    """Call ``episode_fn.warm_up(context)`` if it exists; a failure there is left for the
+    first episode to report (it will fail the same way, with its traceback in the record)."""
+    hook = getattr(episode_fn, "warm_up", None)
+    if hook is None:
+        return
+    try:
+        hook(context)
+    except Exception:  # noqa: BLE001 - reported by the episodes themselves
+        pass
 
 
 def finish_record(task: Any, fields: dict, context: EpisodeContext) -> dict:
