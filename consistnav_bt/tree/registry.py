@@ -328,11 +328,17 @@ def _class_file(cls: type) -> str:
         return cls.__module__
 
 
+_lines: dict[type, int] = {}
+
+
 def _class_line(cls: type) -> int:
-    try:
-        return inspect.getsourcelines(cls)[1]
-    except (TypeError, OSError):
-        return 0
+    """The line a class is defined at (memoised: :mod:`inspect` parses the whole module)."""
+    if cls not in _lines:
+        try:
+            _lines[cls] = inspect.getsourcelines(cls)[1]
+        except (TypeError, OSError, SyntaxError, IndexError):
+            _lines[cls] = 0
+    return _lines[cls]
 
 
 def _traceback_line(exc: BaseException, path: Path) -> int:
