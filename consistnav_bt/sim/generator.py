@@ -345,6 +345,8 @@ class _Furnisher:
             cx, cy = table.center[0] + c * lx - s * ly, table.center[1] + s * lx + c * ly
             yaw = math.atan2(table.center[1] - cy, table.center[0] - cx)
             self._add(room, "chair", (cx, cy), yaw, size, color, group=g, essential=essential)
+        if not any(q.group == g and q.obj.category == "chair" for q in self.placed):
+            self.placed = [q for q in self.placed if q.group != g]  # a table without a chair: neither
 
     def maybe(self, p: float) -> bool:
         return self.rng.random() < p

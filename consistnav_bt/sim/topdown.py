@@ -98,7 +98,7 @@ def save_topdown(spec, out, episode=None, path=None, grid=None, pose=None, title
                 title += f" - find {episode.target}" + ("" if episode.feasible else " (infeasible)")
         ax.set_title(title, fontsize=10)
         if episode is not None:
-            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7, frameon=False)
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=3, fontsize=7, frameon=False)
         fig.tight_layout()
         fig.savefig(out, dpi=dpi)
     finally:
