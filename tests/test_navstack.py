@@ -1,0 +1,120 @@
+"""The NavigationStack end to end: bad input is counted, the leaves run an episode in pybullet."""
+
+from __future__ import annotations
+
+import numpy as np
+from consistnav_bt.navstack import NavigationStack
+from consistnav_bt.perception.noise import NoiseModel
+from consistnav_bt.perception.simulated import SimulatedDetector
+from consistnav_bt.sim.types import LEFT, CameraSpec, Observation
+from stack_synthetic import observation, room
+
+CAM = CameraSpec()
+BOXES = room(6.0, 5.0) + [(1, (1.5, 1.0), (0.5, 0.5, 0.9), 0.3), (2, (-1.5, -1.0), (1.8, 0.9, 0.8), 0.0)]
+
+
+def _stack(detector=None):
+    return NavigationStack(detector or SimulatedDetector({1: "chair", 2: "sofa"}, seed=0), CAM)
+
+
+def _step(stack, obs, target="chair"):
+    dets = stack.perceive(obs, target)
+    stack.update_maps(obs, dets, target)
+    return dets
+
+
+class Raising:
+    def detect(self, obs, camera, target):
+        raise RuntimeError("model crashed")
+
+
+def test_bad_frames_and_a_raising_detector_are_counted_not_fatal():
+    stack = _stack()
+    good = observation(BOXES, (0, 0, 0), CAM)
+    _step(stack, good)
+    nan = Observation(rgb=good.rgb, depth=np.full_like(good.depth, np.nan), seg=good.seg, pose=good.pose)
+    inf = Observation(rgb=good.rgb, depth=np.where(good.seg == 1, np.inf, good.depth).astype(np.float32),
+                      seg=good.seg, pose=good.pose)
+    empty = Observation(rgb=np.zeros((0, 0, 3), np.uint8), depth=np.zeros((0, 0), np.float32),
+                        seg=np.zeros((0, 0), np.int32), pose=good.pose)
+    bad_pose = Observation(rgb=good.rgb, depth=good.depth, seg=good.seg, pose=np.array([np.nan, 0, 0]))
+    for obs in (nan, inf, empty, bad_pose):
+        assert isinstance(_step(stack, obs), list)
+    s = stack.stats
+    assert s["frames"] == 5 and s["no_depth_frames"] == 1 and s["empty_frames"] == 1
+    assert s["nonfinite_depth_frames"] == 1 and s["nonfinite_depth_pixels"] == int((good.seg == 1).sum())
+    raising = _stack(Raising())
+    assert _step(raising, good) == [] and raising.stats["detector_errors"] == 1
+    assert "model crashed" in raising.last_error
+    assert raising.occupancy.explored.any()          # the map still updates from depth
+    assert stack.frontiers() is not None
+    action, path = stack.plan_action(np.array([np.nan, 0.0]))
+    assert action == LEFT and path is None
+
+
+def test_detections_are_projected_and_maps_fill_during_a_scan():
+    clean = NoiseModel(miss_rate=0.0, false_positive_rate=0.0, confusion_rate=0.0)
+    stack = _stack(SimulatedDetector({1: "chair", 2: "sofa"}, clean, seed=1))
+    seen = {}
+    for k in range(12):
+        dets = _step(stack, observation(BOXES, (0, 0, k * np.pi / 6), CAM, step=k))
+        for d in dets:
+            if d.position is not None and d.instance_id == 1:
+                seen.setdefault(1, []).append(d.position)
+    assert np.linalg.norm(np.mean(seen[1], axis=0) - [1.5, 1.0]) < 0.1
+    fr = stack.frontiers()
+    assert all(f.distance > 0 and 0.0 <= f.value <= 1.0 for f in fr)
+    action, path = stack.plan_action(np.array([2.5, -2.0]))
+    assert action in ("FORWARD", "LEFT", "RIGHT") and path is not None
+
+
+def test_collision_marks_the_cell_ahead():
+    stack = _stack()
+    obs = observation(BOXES, (0, 0, 0), CAM)
+    _step(stack, obs)
+    obs2 = observation(BOXES, (0, 0, 0), CAM, step=1, collided=True)
+    _step(stack, obs2)
+    assert stack.stats["collisions_marked"] == 1
+    assert stack.occupancy.state_at(np.array([[0.18 + 0.125, 0.0]]))[0] == 1
+
+
+TREE = """
+version: 1
+name: explore
+description: Frontier exploration with the initial scan (stack leaves only).
+subtrees:
+  initial_scan: {scan}
+root:
+  sequence:
+    children:
+      - Perceive
+      - UpdateMaps
+      - selector:
+          children:
+            - subtree: initial_scan
+            - sequence: [FrontierSubgoal, PlanAction]
+            - Success
+      - EmitAction
+"""
+
+
+def test_leaves_run_a_frontier_episode_in_pybullet(tmp_path):
+    from consistnav_bt.loop import run_episode
+    from consistnav_bt.paths import builtin
+    from consistnav_bt.sim.generator import generate
+    from consistnav_bt.sim.world import PyBulletWorld
+    from consistnav_bt.tree import compile_text
+
+    scan = (builtin("trees") / "subtrees" / "initial_scan.yaml").resolve()
+    tree = compile_text(TREE.format(scan=scan), path=str(tmp_path / "explore.yaml")).tree
+    tree.setup()
+    with PyBulletWorld(generate(1)) as world:
+        stack = NavigationStack.for_world(world, seed=0)
+        res = run_episode(tree, world, stack, target="bed", max_steps=80)
+        assert res.steps == 80 and not res.stopped
+        assert res.actions[:12] == ["LEFT"] * 12
+        assert "FORWARD" in res.actions[12:]
+        travelled = np.linalg.norm(res.poses[-1][:2] - res.poses[0][:2])
+        assert travelled > 1.0
+        assert stack.occupancy.explored.sum() * stack.occupancy.resolution ** 2 > 20.0
+        assert stack.stats["detector_errors"] == 0 and stack.stats["frames"] == 80
