@@ -39,12 +39,15 @@ params:
   r_v: 0.8              # eq. (approach_to_verify): r_v (paper)
   r_extra: 0.4          # eq. (approach_to_verify): r_extra
   n_verify: 40          # eq. (approach_to_verify): N_verify (steps of approach)
+  patience: 45          # APPROACH -> VERIFY on saturated progress: > K_s + 2 B_r, so the guards act first
   r_stop: 0.28          # eq. (verified_gate): r_stop (paper)
   tau_conf: 0.30        # eq. (verified_gate): tau_conf (paper)
   m_obs: 3              # eq. (verified_gate): M_obs
   tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper)
   verify_budget: 30     # VERIFY steps before the candidate is failed
-  failover_budget: 3    # candidate switches per episode (failover route 2)
+  recent_steps: 40      # failover route 1: verified within this many steps ...
+  r_close: 1.5          # ... and docking point within this (m): finish docking
+  failover_budget: 3    # failover route 2: candidate switches per episode
   # --- SAAC (Sec. 3.5) ---
   k_s: 12               # K_s: stall after 12 steps without progress
   eps_d: 0.1            # eps_d (m): d_best must improve by this
@@ -56,6 +59,7 @@ params:
 subtrees:
   initial_scan: subtrees/initial_scan.yaml
   executive: subtrees/executive.yaml
+  failover: subtrees/failover.yaml
   guards: subtrees/stability_guards.yaml
 root:
   sequence:
@@ -85,12 +89,29 @@ root:
             - sequence:
                 name: execute
                 children:
-                  - subtree:
-                      ref: executive
-                      params: {tau_strong: $tau_strong, m_persist: $m_persist, k_rank: $k_rank,
-                               r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify, r_stop: $r_stop,
-                               tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
-                               verify_budget: $verify_budget, failover_budget: $failover_budget}
+                  - selector:
+                      name: fsec
+                      children:
+                        - subtree:                 # SEARCH ... SUCCESS
+                            ref: executive
+                            params: {tau_strong: $tau_strong, m_persist: $m_persist, k_rank: $k_rank,
+                                     r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify, patience: $patience,
+                                     r_stop: $r_stop,
+                                     tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
+                                     verify_budget: $verify_budget}
+                        - state:                   # the failure loop's hub
+                            is: FAILOVER
+                            children:
+                              - CountFailover
+                              - subtree:
+                                  ref: failover
+                                  params: {recent_steps: $recent_steps, r_close: $r_close,
+                                           failover_budget: $failover_budget}
+                              - selector:          # the subgoal of the state just entered
+                                  name: failover_subgoal
+                                  children:
+                                    - CandidateSubgoal: {kind: approach}
+                                    - RecoverySubgoal
                   - PlanAction
                   - StopOnSuccess
                   - subtree:

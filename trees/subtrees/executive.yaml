@@ -9,10 +9,13 @@
 # closes each edge list so that the branch goes on to its subgoal when no edge fires.
 # Invalidation comes first in every committed state: a candidate that left the viable set
 # (eq. viable_candidates) is given up before anything else is considered.
-# Needs UpdateCandidateMemory and TrackActiveCandidate earlier in the step.
+# FAILOVER's branch is not here but next to this subtree in the including tree (see
+# trees/consistnav.yaml), so that a variant can swap its routes (subtrees/failover.yaml)
+# without copying this file. Needs UpdateCandidateMemory and TrackActiveCandidate earlier
+# in the step.
 version: 1
 name: executive
-description: FSEC - seven states, guarded commitment chain and failure loop.
+description: FSEC - the guarded commitment chain's six states and their edges into FAILOVER.
 params:
   tau_strong: 0.5       # SEARCH -> SUSPECT: a top candidate with c_hat >= this is strong
   m_persist: 2          # ... or seen in >= this many frames is persistent
@@ -29,12 +32,6 @@ params:
   tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper value)
   verify_budget: 30     # VERIFY -> FAILOVER (candidate failed) after this many steps
   final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
-  recent_steps: 40      # failover route 1 (see failover.yaml)
-  r_close: 1.5          # failover route 1
-  dock_retries: 2       # failover route 1
-  failover_budget: 3    # failover route 2
-subtrees:
-  failover: failover.yaml
 root:
   selector:
     name: executive
@@ -133,19 +130,6 @@ root:
                   - sequence: [{StateTimeout: {steps: $final_budget}}, {transition: {to: FAILOVER, reason: dock_timeout}}]
                   - Success
             - CandidateSubgoal: {kind: dock}
-      - state:
-          is: FAILOVER
-          children:
-            - CountFailover
-            - subtree:
-                ref: failover
-                params: {recent_steps: $recent_steps, r_close: $r_close,
-                         dock_retries: $dock_retries, failover_budget: $failover_budget}
-            - selector:
-                name: failover_subgoal
-                children:
-                  - CandidateSubgoal: {kind: approach}
-                  - RecoverySubgoal
       - state:
           is: SUCCESS
           children: [HoldPosition]

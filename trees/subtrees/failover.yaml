@@ -1,7 +1,7 @@
 # The failure loop's routes out of FAILOVER (paper Sec. 3.4, eq. failure_route:
 # Q_commit -> FAILOVER -> Q_return, Q_return = {SEARCH, APPROACH, VERIFY}).
 #
-# Included inside the FAILOVER state: branch of subtrees/executive.yaml. The selector tries
+# Included inside the FAILOVER state: branch of trees/consistnav.yaml. The selector tries
 # the routes IN THIS ORDER and takes the first that applies:
 #   1. finish_docking   - the active candidate passed the verified gate recently and is close:
 #                         new docking point, back to VERIFY;
@@ -11,7 +11,7 @@
 # Reordering changes behaviour without code: put return_to_search first and every failure
 # sends the agent back to SEARCH (which re-commits through SUSPECT if a strong candidate is
 # left) instead of switching straight to the next candidate - see
-# trees/variants/failover_search_first.yaml.
+# trees/variants/consistnav_search_first.yaml.
 version: 1
 name: failover
 description: FAILOVER's three routes back to Q_return, tried in order.

@@ -13,7 +13,7 @@
 #                      heading-reset turn VerifiedStop substitutes for a STOP - counts
 #                      against the spin budget B_spin.
 # Reordering changes behaviour without code: with AntiSpin first (the paper's listing
-# order, trees/variants/guards_antispin_first.yaml) the turns the later guards substitute
+# order, trees/variants/consistnav_antispin_first.yaml) the turns the later guards substitute
 # are not bounded - a planner that keeps proposing STOP makes the agent spin in place
 # indefinitely, turning more than B_spin times in a row. With VerifiedStop before
 # BoundedRecovery nothing changes (recovery never proposes STOP); with StallDetector after

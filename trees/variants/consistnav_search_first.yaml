@@ -1,0 +1,45 @@
+# VARIANT of trees/consistnav.yaml: the full tree with the failover routes reordered: return to search first (see failover_search_first.yaml).
+# The same leaves as the shipped tree with their default params; only one subtree differs,
+# so the difference in behaviour is the reordering alone. Compare with:
+#   consistnav-bt graph trees/variants/consistnav_search_first.yaml
+version: 1
+name: consistnav_search_first
+description: ConsistNav variant - search_first.
+subtrees:
+  initial_scan: ../subtrees/initial_scan.yaml
+  executive: ../subtrees/executive.yaml
+  failover: failover_search_first.yaml
+  guards: ../subtrees/stability_guards.yaml
+root:
+  sequence:
+    name: step
+    children:
+      - Perceive
+      - UpdateMaps
+      - UpdateCandidateMemory
+      - TrackActiveCandidate
+      - selector:
+          name: scan_or_execute
+          children:
+            - subtree: initial_scan
+            - sequence:
+                name: execute
+                children:
+                  - selector:
+                      name: fsec
+                      children:
+                        - subtree: executive
+                        - state:
+                            is: FAILOVER
+                            children:
+                              - CountFailover
+                              - subtree: failover
+                              - selector:
+                                  name: failover_subgoal
+                                  children:
+                                    - CandidateSubgoal: {kind: approach}
+                                    - RecoverySubgoal
+                  - PlanAction
+                  - StopOnSuccess
+                  - subtree: guards
+      - EmitAction
