@@ -66,7 +66,8 @@ def subgoal_costs(points: np.ndarray, mu: np.ndarray, visited, failed, lambda_v:
     cost = cost + lambda_f * in_regions(pts, failed, region_radius)
     if agent_d is not None:
         ad = np.asarray(agent_d, dtype=np.float64).reshape(-1)
-        cost = np.where(np.isfinite(ad), cost + w_agent * ad, np.inf)
+        finite = np.isfinite(ad)
+        cost = np.where(finite, cost + w_agent * np.where(finite, ad, 0.0), np.inf)
     return cost
 
 

@@ -1,0 +1,276 @@
+"""FSEC (Sec. 3.4): predicates by hand, the leaves in inline trees, the shipped trees' state
+graphs, the leaves' declarations, and the tick budget of the full tree."""
+
+import glob
+import inspect
+import math
+import time
+
+import numpy as np
+import pytest
+from py_trees.common import Status
+
+from consistnav_bt import blackboard, states
+from consistnav_bt import executive as fsec
+from consistnav_bt.behaviour import Leaf
+from consistnav_bt.executive import Pursuit
+from consistnav_bt.harness import Harness, Script, ScriptedObject
+from consistnav_bt.memory import CandidateMemory
+from consistnav_bt.tree import compile_file, compile_text, load_registry
+
+SHIPPED = sorted(glob.glob("trees/consistnav.yaml") + glob.glob("trees/ablation/*.yaml")
+                 + glob.glob("trees/variants/consistnav_*.yaml"))
+
+
+# -- predicates ------------------------------------------------------------------------
+
+def test_strong_or_persistent():
+    assert fsec.strong_or_persistent(0.5, 1, 0.5, 2)
+    assert fsec.strong_or_persistent(0.2, 2, 0.5, 2)
+    assert not fsec.strong_or_persistent(0.49, 1, 0.5, 2)
+
+
+def test_reconfirmed_and_stable_rank():
+    assert fsec.reconfirmed(11, 10) and not fsec.reconfirmed(10, 10)
+    assert fsec.stable_rank(4, 4) and not fsec.stable_rank(3, 4)
+
+
+def test_approach_to_verify_by_hand():
+    # d <= r_v + [k_app >= N_verify] r_extra
+    assert not fsec.approach_to_verify(1.0, 39, 0.8, 0.4, 40)      # radius 0.8
+    assert fsec.approach_to_verify(1.0, 40, 0.8, 0.4, 40)          # radius 1.2
+    assert fsec.approach_to_verify(0.8, 0, 0.8, 0.4, 40)
+    assert fsec.verify_radius(40, 0.8, 0.4, 40) == pytest.approx(1.2)
+    assert not fsec.approach_to_verify(math.inf, 100, 0.8, 0.4, 40)
+
+
+def test_progress_saturated_docked_timed_out():
+    assert fsec.progress_saturated(20, 20) and not fsec.progress_saturated(19, 20)
+    assert fsec.docked(0.28, 0.28) and not fsec.docked(0.29, 0.28)
+    assert fsec.timed_out(50, 20, 30) and not fsec.timed_out(49, 20, 30)
+
+
+GATE = dict(r_stop=0.28, tau_conf=0.30, m_obs=3, tau_itm=0.12)
+
+
+def test_verified_gate_passes_only_with_every_term():
+    assert fsec.verified_gate(2, 0.2, 0.5, 3, 1, 0.2, **GATE).passed
+    cases = {"hits": (1, 0.2, 0.5, 3, 1, 0.2), "d_best": (2, 0.3, 0.5, 3, 1, 0.2),
+             "kappa": (2, 0.2, 0.29, 3, 1, 0.2), "m_obs": (2, 0.2, 0.5, 2, 1, 0.2),
+             "dominance": (2, 0.2, 0.5, 3, 3, 0.2), "itm": (2, 0.2, 0.5, 3, 1, 0.11)}
+    for term, args in cases.items():
+        g = fsec.verified_gate(*args, **GATE)
+        assert not g and g.failing == (term,), term
+
+
+def test_verified_gate_boundaries_are_inclusive():
+    assert fsec.verified_gate(2, 0.28, 0.30, 3, 2, 0.12, **GATE).passed
+
+
+def test_failover_predicates():
+    assert fsec.recently_verified_close(90, 100, 40, 1.0, 1.5)
+    assert not fsec.recently_verified_close(-1, 100, 40, 1.0, 1.5)
+    assert not fsec.recently_verified_close(50, 100, 40, 1.0, 1.5)
+    assert not fsec.recently_verified_close(90, 100, 40, 2.0, 1.5)
+    assert fsec.failover_budget_left(2, 3) and not fsec.failover_budget_left(3, 3)
+    assert all(fsec.can_return_to(s) for s in ("SEARCH", "APPROACH", "VERIFY"))
+    assert not fsec.can_return_to("FINAL_APPROACH")
+
+
+def test_pursuit_tracks_d_best_and_improvement_by_eps():
+    p = Pursuit()
+    p.restart(3, 10)
+    assert p.observe(2.0, 0.1)
+    assert not p.observe(1.95, 0.1) and p.d_best == 1.95 and p.since_improve == 1
+    assert p.observe(1.85, 0.1) and p.since_improve == 0
+    assert not p.observe(3.0, 0.1) and p.d_best == 1.85 and p.d_now == 3.0
+
+
+# -- leaves in inline trees ----------------------------------------------------------------
+
+def _memory_with_candidate(frames=4, score=0.8, itm=0.4):
+    mem = CandidateMemory()
+    for t in range(frames):
+        mem.update(np.array([[2.0, 0.0]]), np.array([True]), np.array([score]), np.array([itm]), t)
+    return mem
+
+
+def _tick(text: str, store: dict):
+    ct = compile_text(text, check_state_graph=False)
+    ct.tree.setup()
+    blackboard.reset(store)
+    ct.tree.tick()
+    return ct
+
+
+def test_verified_gate_leaf_reads_window_and_pursuit():
+    mem = _memory_with_candidate()
+    mem.reset_window(0)
+    for t in (4, 5):
+        mem.update(np.array([[2.0, 0.0]]), np.array([True]), np.array([0.8]), np.array([0.4]), t)
+    p = Pursuit(candidate=0, d_now=0.2, d_best=0.2)
+    ct = _tick("version: 1\nname: t\nroot: {VerifiedGate: {m_obs: 3}}\n",
+               {"/memory/pcm": mem, "/exec/active": 0, "/exec/pursuit": p})
+    assert ct.root.status == Status.SUCCESS
+    p.d_best = 0.5
+    ct.tree.tick()
+    assert ct.root.status == Status.FAILURE and ct.root.failing == ("d_best",)
+
+
+def test_guarded_edge_as_written_in_yaml():
+    mem = _memory_with_candidate(frames=3)
+    text = """
+version: 1
+name: t
+root:
+  selector:
+    - sequence: [{TopCandidateStrongOrPersistent: {tau_strong: 0.5}}, SelectTopCandidate,
+                 {transition: {to: SUSPECT, reason: strong_top}}]
+    - Success
+"""
+    _tick(text, {"/memory/pcm": mem, "/obs/step": 3})
+    store = blackboard.storage()
+    assert store["/exec/state"] == "SUSPECT" and store["/exec/active"] == 0
+    assert store["/exec/transitions"][-1]["reason"] == "strong_top"
+
+
+def test_no_candidate_no_commitment():
+    text = "version: 1\nname: t\nroot: {selector: [sequence: [TopCandidateStrongOrPersistent, {transition: SUSPECT}], Success]}\n"
+    _tick(text, {"/memory/pcm": CandidateMemory(), "/obs/step": 3})
+    assert blackboard.storage()["/exec/state"] == "SEARCH"
+
+
+def test_mark_active_failed_records_region_and_switch_picks_next():
+    mem = _memory_with_candidate()
+    for t in range(4):
+        mem.update(np.array([[6.0, 0.0]]), np.array([True]), np.array([0.7]), np.array([0.4]), t)
+    text = "version: 1\nname: t\nroot: {sequence: [MarkActiveFailed, SwitchToBestUnfrozen]}\n"
+    _tick(text, {"/memory/pcm": mem, "/exec/active": 0, "/obs/step": 5})
+    store = blackboard.storage()
+    assert store["/exec/failed_regions"] == [(2.0, 0.0)]
+    assert store["/exec/active"] == 1 and store["/exec/counters"]["switches"] == 1
+    assert mem.f[0] == 1
+
+
+def test_failover_budget_leaf():
+    text = "version: 1\nname: t\nroot: {FailoverBudgetLeft: {counter: switches, budget: 2}}\n"
+    ct = _tick(text, {"/exec/counters": {"switches": 1}})
+    assert ct.root.status == Status.SUCCESS
+    blackboard.storage()["/exec/counters"]["switches"] = 2
+    ct.tree.tick()
+    assert ct.root.status == Status.FAILURE
+
+
+def test_track_active_candidate_chooses_docking_point_and_distances():
+    mem = _memory_with_candidate()
+    h = Harness(Script(start=(0.0, 0.0, 0.0)))
+    h.reset()
+    text = "version: 1\nname: t\nroot: {TrackActiveCandidate: {dock_r_min: 0.5, dock_r_max: 0.85}}\n"
+    _tick(text, {"/memory/pcm": mem, "/exec/active": 0, "/obs/step": 4, "/episode/stack": h,
+                 "/map/nav": h.nav()})
+    dock = mem.dock_of(0)
+    assert dock is not None and 0.5 - 1e-9 <= np.hypot(*(dock - mem.mu[0])) <= 0.85 + 1e-9
+    p = blackboard.storage()["/exec/pursuit"]
+    assert p.candidate == 0 and p.d_now == pytest.approx(np.hypot(*dock)) and p.d_best == p.d_now
+    # the docking point is on the agent's side of the object (eq. subgoal's tie-break)
+    assert dock[0] < mem.mu[0][0]
+
+
+def test_stop_on_success_only_in_success():
+    text = "version: 1\nname: t\nroot: StopOnSuccess\n"
+    _tick(text, {"/plan/proposed_action": "FORWARD"})
+    assert blackboard.storage()["/plan/proposed_action"] == "FORWARD"
+    _tick(text, {"/plan/proposed_action": "FORWARD", "/exec/state": "SUCCESS"})
+    assert blackboard.storage()["/plan/proposed_action"] == "STOP"
+
+
+# -- the shipped trees ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("path", SHIPPED)
+def test_shipped_trees_compile_without_state_graph_errors(path):
+    ct = compile_file(path)
+    if "non_executive" in path or path.endswith("pcm.yaml"):
+        assert not ct.graph.has_states
+    else:
+        assert ct.graph.has_states
+
+
+def test_full_tree_state_graph_is_the_papers():
+    g = compile_file("trees/consistnav.yaml").graph
+    chain = ["SEARCH", "SUSPECT", "APPROACH", "VERIFY", "FINAL_APPROACH", "SUCCESS"]
+    for a, b in zip(chain, chain[1:]):
+        assert (a, b) in g.edges
+    for q in states.Q_COMMIT:
+        assert (q, "FAILOVER") in g.edges
+    assert g.successors("FAILOVER") <= states.Q_RETURN
+    assert g.successors("FAILOVER") == states.Q_RETURN
+    assert not g.successors("SUCCESS")
+    assert "forced" in g.kinds(("APPROACH", "VERIFY"))           # the stall guard
+
+
+def test_every_executive_leaf_is_documented():
+    reg = load_registry()
+    ours = [t for name, t in ((n, reg.get(n)) for n in reg.names())
+            if t is not None and t.origin and any(f in str(t.origin) for f in
+                                                  ("executive.py", "guards.py", "baseline.py"))]
+    assert len(ours) >= 30
+    for t in ours:
+        cls = t.cls if hasattr(t, "cls") else None
+        doc = inspect.getdoc(cls) if cls is not None else t.doc
+        assert "Usage in YAML" in doc, t.name
+        for pname, spec in t.params.items():
+            assert spec.description, (t.name, pname)
+            if spec.type in (int, float):
+                assert spec.range is not None, (t.name, pname)
+
+
+def test_guards_declare_the_edges_they_force():
+    reg = load_registry()
+    stall = reg.get("StallDetector").forced_edges({})
+    assert (frozenset({"APPROACH"}), "VERIFY") in stall
+    assert (states.Q_COMMIT, "FAILOVER") in stall
+    assert reg.get("BoundedRecovery").forced_edges({}) == [(states.Q_COMMIT, "FAILOVER")]
+    assert reg.get("AntiSpin").forced_edges({}) == [] and reg.get("VerifiedStop").forced_edges({}) == []
+
+
+# -- the tick budget -----------------------------------------------------------------------
+
+def _two_hundred_candidates() -> Harness:
+    rng = np.random.default_rng(0)
+    objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
+                           steps=(0, 1)) for _ in range(200)]
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.1,
+                            p_detect=0.2, detect_range=80) for _ in range(10)]
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
+             for _ in range(10)]
+    return Harness(Script(target="chair", objects=objs, frontiers=[(30.0, 0.0), (-30.0, 0.0)], seed=1))
+
+
+def median_tick_seconds(path="trees/consistnav.yaml", steps=150) -> tuple[float, int]:
+    """Median wall time of one tick after the initial scan, and the memory's size."""
+    ct = compile_file(path)
+    tree = ct.tree
+    times = []
+    tick = tree.tick
+
+    def timed(*a, **k):
+        t0 = time.perf_counter()
+        tick(*a, **k)
+        times.append(time.perf_counter() - t0)
+
+    tree.tick = timed
+    h = _two_hundred_candidates()
+    h.run(tree, max_steps=steps)
+    return float(np.median(times[13:])), len(blackboard.storage()["/memory/pcm"])
+
+
+def test_one_tick_of_the_full_tree_with_200_candidates_is_under_a_millisecond():
+    # tolerant of a busy machine: the best median of three runs must meet the budget
+    best = math.inf
+    for _ in range(3):
+        med, n = median_tick_seconds()
+        assert n >= 180
+        best = min(best, med)
+        if best <= 1e-3:
+            break
+    assert best <= 1e-3, f"median tick {best * 1e3:.2f} ms"
