@@ -1,0 +1,176 @@
+"""Scenario tests through the harness (BT.CPP habit: one test per feature, shipped trees).
+
+Each scenario is a scripted world; the assertions are on what the executive did: the
+transitions it took (``/exec/transitions``), the actions it emitted, the guards' events.
+"""
+
+import itertools
+
+import pytest
+
+from consistnav_bt import blackboard
+from consistnav_bt.harness import Harness, Script, ScriptedObject
+from consistnav_bt.tree import compile_file
+
+SCAN = 12
+
+
+@pytest.fixture(scope="module")
+def trees():
+    return {name: compile_file(path) for name, path in {
+        "full": "trees/consistnav.yaml",
+        "pcm_fsec": "trees/ablation/pcm_fsec.yaml",
+        "pcm": "trees/ablation/pcm.yaml",
+        "baseline": "trees/ablation/non_executive.yaml",
+        "search_first": "trees/variants/consistnav_search_first.yaml",
+        "antispin_first": "trees/variants/consistnav_antispin_first.yaml",
+    }.items()}
+
+
+def max_turn_run(actions, start=SCAN):
+    runs = [len(list(g)) for k, g in itertools.groupby(actions[start:]) if k in ("LEFT", "RIGHT")]
+    return max(runs, default=0)
+
+
+def path(result):
+    return [(t["from"], t["to"], t["reason"]) for t in result.transitions]
+
+
+def events(guard=None):
+    return [e for e in blackboard.storage().get("/guard/events", []) if guard in (None, e["guard"])]
+
+
+def flicker_script(seed):
+    return Script(target="chair", seed=seed, frontiers=[(8.0, 0.0), (-8.0, 0.0)],
+                  objects=[ScriptedObject((3.0, 2.0), "chair", p_detect=0.35, noise=0.1,
+                                          score=0.6, itm=0.3)])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_flickering_true_target_is_pursued_to_success(trees, seed):
+    h = Harness(flicker_script(seed))
+    r = h.run(trees["full"])
+    assert r.stopped and r.final_state == "SUCCESS"
+    assert [t[1] for t in path(r)] == ["SUSPECT", "APPROACH", "VERIFY", "FINAL_APPROACH", "SUCCESS"]
+    # stopped beside the object, not inside it: at the docking ring (0.5-0.85 m) +- r_stop
+    d = ((h.poses[-1][0] - 3.0) ** 2 + (h.poses[-1][1] - 2.0) ** 2) ** 0.5
+    assert 0.2 <= d <= 1.15
+
+
+def test_single_frame_false_positive_never_reaches_success(trees):
+    script = Script(target="chair", seed=3, max_steps=200, frontiers=[(8.0, 0.0), (0.0, 8.0)],
+                    detections={14: [("chair", (2.5, 1.0), 0.95, 0.6)]})
+    for name in ("full", "pcm_fsec"):
+        r = Harness(script).run(trees[name])
+        assert not r.stopped and "SUCCESS" not in r.states, name
+        assert "STOP" not in r.actions
+        mem = blackboard.storage()["/memory/pcm"]
+        assert len(mem) == 1 and mem.m_plus[0] == 1          # seen once, never more
+
+
+def lookalike_script():
+    # a bed labelled "sofa" from afar (recognised within 2 m), and a true sofa farther away
+    return Script(target="sofa", seed=2, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((2.5, 0.5), "sofa", score=0.8, itm=0.3, near_category="bed", near_range=2.0),
+        ScriptedObject((-3.0, 2.0), "sofa", score=0.6, itm=0.3, p_detect=0.7)])
+
+
+def test_lookalike_fails_verification_goes_to_failover_and_switches(trees):
+    r = Harness(lookalike_script()).run(trees["full"])
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
+    assert p[i][0] == "VERIFY" and p[i][2] in ("refuted", "verify_timeout")
+    assert p[i + 1] == ("FAILOVER", "APPROACH", "switch_candidate")
+    assert r.final_state == "SUCCESS"
+    mem = blackboard.storage()["/memory/pcm"]
+    active = blackboard.storage()["/exec/active"]
+    assert mem.f[0] == 1 and mem.n[0] > 0                 # the look-alike is frozen
+    assert abs(mem.mu[active][0] + 3.0) < 0.5             # the agent docked at the true sofa
+
+
+def test_variant_with_return_to_search_first_sends_the_agent_to_search(trees):
+    r = Harness(lookalike_script()).run(trees["search_first"])
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
+    assert p[i + 1] == ("FAILOVER", "SEARCH", "return_to_search")
+    assert ("FAILOVER", "APPROACH", "switch_candidate") not in p
+    assert p[i + 2][:2] == ("SEARCH", "SUSPECT")          # re-commits through the chain
+    assert r.final_state == "SUCCESS"
+
+
+def spin_script():
+    return Script(target="chair", frontiers=[(8.0, 0.0)], max_steps=80,
+                  planner=lambda step, pose, goal: "LEFT")
+
+
+def test_pure_turn_loop_is_broken_by_anti_spin(trees):
+    r = Harness(spin_script()).run(trees["full"])
+    assert max_turn_run(r.actions) == 6                    # B_spin
+    assert len(events("AntiSpin")) >= 5
+    r = Harness(spin_script()).run(trees["pcm_fsec"])      # no guards: it spins for ever
+    assert max_turn_run(r.actions) == 80 - SCAN
+
+
+def test_anti_spin_budget_is_a_param(trees):
+    ct = compile_file("trees/consistnav.yaml", overrides={"b_spin": 3})
+    assert max_turn_run(Harness(spin_script()).run(ct).actions) == 3
+
+
+def blocked_script():
+    return Script(target="chair", seed=1, max_steps=200, frontiers=[(-8.0, 0.0)],
+                  objects=[ScriptedObject((4.0, 0.0), "chair", score=0.8, itm=0.4, detect_range=8)],
+                  hidden=[(1.5, -10.0, 1.7, 10.0)])
+
+
+def test_blocked_approach_triggers_stall_then_failover(trees):
+    h = Harness(blocked_script())
+    r = h.run(trees["full"])
+    stalls = events("StallDetector")
+    assert stalls and stalls[0]["response"] == "recovery"           # a strong candidate: escape first
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
+    assert p[i][:2] == ("APPROACH", "FAILOVER") and p[i][2] in ("stall", "recovery_exhausted")
+    assert r.transitions[i]["step"] >= stalls[0]["step"]
+    assert p[i + 1][1] == "SEARCH"                                   # no other candidate
+    assert len(h.collisions) > 10 and not r.stopped
+    mem = blackboard.storage()["/memory/pcm"]
+    assert mem.f[0] == 1 and not mem.viable(r.steps)[0]
+
+
+def stop_script():
+    return Script(target="chair", frontiers=[(8.0, 0.0), (0.0, 8.0)], max_steps=80,
+                  planner=lambda step, pose, goal: "STOP" if 20 <= step < 40 else None)
+
+
+def test_stop_proposed_outside_success_is_intercepted(trees):
+    r = Harness(stop_script()).run(trees["full"])
+    assert not r.stopped and "STOP" not in r.actions and r.steps == 80
+    intercepted = events("VerifiedStop")
+    assert len(intercepted) == 20 and all(e["state"] == "SEARCH" for e in intercepted)
+    r = Harness(stop_script()).run(trees["pcm_fsec"])      # no VerifiedStop: the episode ends
+    assert r.stopped and r.steps == 21 and r.final_state == "SEARCH"
+
+
+def test_variant_with_anti_spin_first_leaves_heading_resets_unbounded(trees):
+    # the shipped order (AntiSpin last) bounds the heading-reset turns VerifiedStop substitutes
+    assert max_turn_run(Harness(stop_script()).run(trees["full"]).actions) <= 6
+    # the paper's listing order (AntiSpin first) does not: 20 turns in a row
+    assert max_turn_run(Harness(stop_script()).run(trees["antispin_first"]).actions) >= 20
+
+
+def test_ablation_baselines_reach_a_plain_target(trees):
+    for name in ("baseline", "pcm"):
+        r = Harness(flicker_script(1)).run(trees[name])
+        assert r.stopped and r.transitions == [], name
+
+
+def test_baseline_is_fooled_by_a_lookalike_the_executive_rejects(trees):
+    # the non-executive baseline stops at the look-alike if it never sees it up close as a
+    # bed: a confident false positive seen twice is enough for it
+    script = Script(target="sofa", seed=0, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((2.5, 0.5), "sofa", score=0.8, itm=0.05)])
+    h = Harness(script)
+    r = h.run(trees["baseline"])
+    assert r.stopped                                        # stops at it
+    r = Harness(script).run(trees["full"])
+    assert not r.stopped                                    # ITM never agrees: the gate holds
