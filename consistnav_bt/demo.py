@@ -48,7 +48,7 @@ def register(subparsers) -> None:
 
 def side_by_side(summaries: list[tuple[str, dict]]) -> Table:
     """A rich table: one column per run, rows SR, SPL, then the six causes (percent)."""
-    table = Table(title="ConsistNav vs the non-executive baseline (same episodes, same stack)")
+    table = Table(title="Same episodes, same stack")
     table.add_column("")
     for label, _ in summaries:
         table.add_column(label, justify="right")

@@ -106,8 +106,7 @@ def draw(trace: dict, upto: int | None = None, record: dict | None = None):
     state = steps[n - 1][3] if n else None
     title = f"{trace['episode_id']}  target {trace['target']}  step {max(n - 1, 0)}  {state}"
     if record is not None and upto is None:
-        title += f"\n{'success' if record.get('success') else 'failure'}: " \
-                 f"{record.get('failure_cause')}"
+        title += f"\noutcome: {record.get('failure_cause')}"
     ax.set_title(title, fontsize=9)
     ax.legend(loc="upper right", fontsize=7)
     total = max(len(steps), 1)

@@ -146,7 +146,7 @@ def cause_chart(runs: list[tuple[str, dict]], path: str | Path, title: str | Non
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9, 1.2 + 0.55 * len(runs)))
+    fig, ax = plt.subplots(figsize=(10, 1.6 + 0.55 * len(runs)))
     labels = [label for label, _ in runs]
     for row, (_, summary) in enumerate(runs):
         left = 0.0
@@ -166,8 +166,8 @@ def cause_chart(runs: list[tuple[str, dict]], path: str | Path, title: str | Non
     ax.set_xlabel("episodes (%)")
     ax.set_title(title or "Failure-cause comparison")
     handles = [plt.Rectangle((0, 0), 1, 1, color=CAUSE_COLORS[c]) for c in CAUSES]
-    ax.legend(handles, [LABELS[c] for c in CAUSES], ncol=3, fontsize=8, frameon=False,
-              loc="upper center", bbox_to_anchor=(0.5, -0.35 if len(runs) < 3 else -0.2))
+    ax.legend(handles, [LABELS[c] for c in CAUSES], fontsize=8, frameon=False,
+              loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
