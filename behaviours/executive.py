@@ -756,7 +756,7 @@ class StopOnSuccess(Leaf):
 # ======================================================================================
 
 class GreedySelectCandidate(_ExecutiveLeaf):
-    """"+PCM" ablation: each tick, the top viable candidate by pi becomes i* (or -1).
+    """The "+PCM" ablation: each tick, the top viable candidate by pi becomes i* (or -1).
 
     No commitment: the choice can change every tick. Always SUCCESS.
 
@@ -775,7 +775,7 @@ class GreedySelectCandidate(_ExecutiveLeaf):
 
 
 class GreedyStop(_ExecutiveLeaf):
-    """"+PCM" ablation stop rule: STOP when docked at i* (d_now <= r_stop) and i* has
+    """The "+PCM" ablation's stop rule: STOP when docked at i* (d_now <= r_stop) and i* has
     ``c_hat >= tau_conf`` and ``m+ >= m_obs`` - no verification window, no state machine.
 
     Usage in YAML::
