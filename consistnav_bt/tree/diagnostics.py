@@ -73,11 +73,19 @@ class Diagnostic:
 
     def __str__(self) -> str:
         where = self.file if self.line <= 0 else f"{self.file}:{self.line}:{max(self.col, 1)}"
-        return f"{where}: {self.severity}[{self.code}]: {self.message}"
+        return f"{where}: {self.severity}[{self.code}]: {one_line(self.message)}"
 
     @property
     def is_error(self) -> bool:
         return self.severity == "error"
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped, so a diagnostic stays
+    one line even when it quotes a name the user wrote with a newline in it."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
 
 
 class TreeError(ConsistNavError):
