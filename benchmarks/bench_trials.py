@@ -3,7 +3,7 @@
 ::
 
     .venv/bin/python -m benchmarks.bench_trials                 # synthetic CPU-bound episodes
-    .venv/bin/python -m benchmarks.bench_trials --real          # the real stack on smoke.yaml
+    .venv/bin/python -m benchmarks.bench_trials --real --repeat 1   # the real stack, 8 episodes of default.yaml
 
 Measures
 
@@ -17,7 +17,8 @@ Measures
 
 The synthetic episode (:mod:`consistnav_bt.trials.synthetic`) burns a fixed amount of CPU
 per step, so it measures the runner and not the simulator; ``--real`` runs
-:func:`consistnav_bt.trials.episode.default_episode_fn` on the smoke suite instead.
+:func:`consistnav_bt.trials.episode.default_episode_fn` with ``trees/consistnav.yaml`` on the
+first 8 episodes of ``scenes/suites/default.yaml`` instead.
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ def timed(tree, suite, out, repeat: int = 1, **kw) -> tuple[float, list[dict]]:
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--real", action="store_true", help="the real stack on scenes/suites/smoke.yaml")
+    ap.add_argument("--real", action="store_true",
+                    help="the real stack on the first 8 episodes of scenes/suites/default.yaml")
     ap.add_argument("--work", type=int, default=1500, help="synthetic CPU rounds per step")
     ap.add_argument("--repeat", type=int, default=3, help="runs per configuration (fastest kept)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
@@ -73,8 +75,8 @@ def main(argv: list[str] | None = None) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="bench-trials-"))
     if args.real:
         tree = paths.resolve("trees", "consistnav.yaml")
-        suite = "smoke"
-        kw: dict = {}
+        suite = "default"
+        kw: dict = {"episodes": 8}
     else:
         tree = tmp / "tree.yaml"
         tree.write_text("version: 1\nname: synthetic\nroot: Running\n")
@@ -98,7 +100,7 @@ def main(argv: list[str] | None = None) -> dict:
         ray.shutdown()
     n = len(rec1)
     results = {
-        "mode": "real (smoke.yaml, trees/consistnav.yaml)" if args.real else
+        "mode": "real (8 episodes of default.yaml, trees/consistnav.yaml)" if args.real else
                 f"synthetic CPU-bound, {n} episodes, work={args.work}",
         "episodes": n,
         "repeats": rep,
@@ -113,6 +115,9 @@ def main(argv: list[str] | None = None) -> dict:
         "ray_overhead_first_run_incl_init_vs_local": (tr_cold + init_s - t2) / t2,
         "ray_median_episode_seconds_warm": statistics.median(r["timings"]["total"] for r in recr),
         "outside_steps_share_median": outside_share(rec1),
+        "outside_steps_share_overall": 1.0 - sum(r["timings"]["tick"] + r["timings"]["world"]
+                                                 for r in rec1) / sum(r["timings"]["total"] for r in rec1),
+        "load_average_1min_at_end": __import__("os").getloadavg()[0],
         "median_episode_seconds": statistics.median(r["timings"]["total"] for r in rec1),
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, "
                    f"Python {platform.python_version()}",

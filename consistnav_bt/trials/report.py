@@ -15,7 +15,6 @@ partial run (killed, not yet resumed) reports what it has, and says how many epi
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -205,8 +204,3 @@ def write_ablation(runs: dict[str, Run], suite: str, out: str | Path) -> dict:
     cause_chart([(r["variant"], runs[r["key"]].summary) for r in rows],
                 out / "failure_causes.png", title=f"Failure causes on {suite}")
     return {"markdown": md, "rows": rows}
-
-
-def summary_text(path: str | Path) -> str:
-    """A run folder's ``summary.json`` pretty-printed (for the CLI)."""
-    return json.dumps(json.loads(Path(path).read_text(encoding="utf-8")), indent=2)
