@@ -218,6 +218,11 @@ class CandidateMemory:
 
     def __init__(self, config: PCMConfig | None = None, capacity: int = 64):
         self.config = config or PCMConfig()
+        #: Snapshot counter (additive, for the tick-snapshot recorder; nothing here reads it):
+        #: every public method that mutates the memory increments it, so a recorder that saw
+        #: the same value last tick knows ``snapshot()`` would return the same table and
+        #: skips calling it. Writes through the array views (``mem.c_hat[i] = ...``) bypass it.
+        self.snapshot_revision = 0
         self._n = 0
         self._cap = 0
         self._data: dict[str, np.ndarray] = {}
@@ -288,6 +293,7 @@ class CandidateMemory:
             itm: ``(K,)`` ITM scores.
             t: the step.
         """
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         cfg = self.config
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         K = positions.shape[0]
@@ -387,6 +393,7 @@ class CandidateMemory:
         n = self._n
         if n == 0:
             return
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         cfg, d = self.config, self._data
         f = d["f"][:n]
         back = (f == 1) & (t >= d["u"][:n]) & (d["fail_count"][:n] < cfg.max_failures) \
@@ -428,6 +435,7 @@ class CandidateMemory:
         dd = self._data["mu"][:n] - np.asarray(agent_xy, dtype=np.float64)[:2]
         near = np.einsum("nd,nd->n", dd, dd) <= self.config.visit_radius ** 2
         if near.any():
+            self.snapshot_revision += 1  # snapshot counter: see __init__
             self._data["last_visit"][:n][near] = t
 
     def tiers(self) -> np.ndarray:
@@ -478,6 +486,7 @@ class CandidateMemory:
 
         Used when recovery starts (the pursuit stalled but the hypothesis is not refuted).
         """
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         cfg, d = self.config, self._data
         d["n"][i] = negative_update(d["n"][i], z, cfg.beta)
         d["c_hat"][i] *= 1.0 - z * (1.0 - cfg.decay)
@@ -491,6 +500,7 @@ class CandidateMemory:
         ``decay``; consistency falls through phi = min(1, n) (eq. consistency). The caller
         records the returned centre in the failed regions F_t.
         """
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         cfg, d = self.config, self._data
         d["n"][i] = negative_update(d["n"][i], 1.0, cfg.beta)
         d["fail_count"][i] += 1
@@ -502,11 +512,13 @@ class CandidateMemory:
 
     def mark_verified(self, i: int, t: int) -> None:
         """Record that ``i`` passed the verified gate at step ``t`` (failover route 1 reads it)."""
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         self._data["verified"][i] = t
 
     # -- verification window -------------------------------------------------------------
     def reset_window(self, i: int) -> None:
         """Start a verification window for ``i``: h, kappa and the ITM sum restart at 0."""
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         d = self._data
         d["win_hits"][i] = 0.0
         d["win_kappa"][i] = 0.0
@@ -524,6 +536,7 @@ class CandidateMemory:
 
     def set_dock(self, i: int, xy: np.ndarray | None) -> None:
         """Set (or clear, with None) the docking point of ``i``; remembers the centre it was for."""
+        self.snapshot_revision += 1  # snapshot counter: see __init__
         d = self._data
         if xy is None:
             d["dock"][i] = np.nan
