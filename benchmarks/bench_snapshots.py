@@ -37,6 +37,7 @@ from consistnav_bt.behaviour import Leaf
 from consistnav_bt.debug.recorder import SnapshotRecorder
 
 N_CANDIDATES = 200
+SHIPPED_TREE = Path(__file__).resolve().parents[1] / "trees" / "consistnav.yaml"
 H, W = 240, 320
 
 
@@ -308,19 +309,175 @@ def measure(ticks: int = 2000, block: int = 50, path: str | os.PathLike | None =
     return out
 
 
+def crowded_script(seed: int = 0, n: int = N_CANDIDATES):
+    """A harness script whose memory holds about ``n`` candidates for the whole episode.
+
+    ``n`` chair-like objects seen once at step 0 (each founds a candidate), 10 weak
+    flickering look-alikes and 10 non-target objects detected all episode long (the memory
+    keeps changing), two far frontiers: the agent pursues, verifies and fails over candidates
+    for the whole run.
+    """
+    from consistnav_bt.harness import Script, ScriptedObject
+
+    rng = np.random.default_rng(seed)
+    objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
+                           steps=(0, 1)) for _ in range(n)]
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.1,
+                            p_detect=0.2, detect_range=80) for _ in range(10)]
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
+             for _ in range(10)]
+    return Script(target="chair", objects=objs, frontiers=[(30.0, 0.0), (-30.0, 0.0)], seed=1)
+
+
+def _episode(run, tree_path: str | os.PathLike, path: Path | None) -> dict:
+    """One episode of a fresh compile of ``tree_path`` driven by ``run(compiled, on_tick)``.
+
+    With ``path`` the episode is recorded there through ``on_tick``; the recorder's own time
+    (``record`` per tick, the flushes it triggers, ``close``) is timed apart from the tree's
+    ticks (``LoopResult.tick_seconds``, which includes the recorder's py_trees visitor).
+    """
+    from consistnav_bt.tree import compile_file
+
+    compiled = compile_file(tree_path)
+    perf = time.perf_counter
+    hook = [0.0]
+    rec = None
+    on_tick = None
+    if path is not None:
+        rec = SnapshotRecorder(path, compiled, meta={"benchmark": "bench_snapshots"}, post_tick=False)
+        rec.attach()
+
+        def on_tick(step: int, store: dict) -> None:
+            t0 = perf()
+            rec.on_tick(step, store)
+            hook[0] += perf() - t0
+    result = run(compiled, on_tick)
+    out = {"steps": result.steps, "tick_s": result.tick_seconds, "actions": result.actions,
+           "nodes": len(list(compiled.tree.root.iterate())),
+           "candidates": len(blackboard.storage().get("/memory/pcm") or ())}
+    if rec is not None:
+        t0 = perf()
+        rec.close()
+        hook[0] += perf() - t0
+        out["record_s"] = hook[0]
+        out["file_bytes"] = Path(path).stat().st_size
+        out["ticks_recorded"] = rec.ticks
+    return out
+
+
+def _paired(run, tree_path, pairs: int, path: str | os.PathLike | None) -> dict:
+    """``pairs`` bare and recorded episodes, alternating which goes first; the figures.
+
+    Both episodes of a pair are the same run (same script or seed, same actions: checked).
+    ``overhead`` is the median over pairs of ``(recorded tick + recording) / bare tick - 1``;
+    ``direct`` the median of ``recording / recorded tick`` (what the recorder itself costs,
+    without the visitor's share).
+    """
+    tmp = tempfile.TemporaryDirectory()
+    target = Path(path) if path is not None else Path(tmp.name) / "episode.snap.jsonl.gz"
+    ratios, direct, bare_ms, rec_ms, last = [], [], [], [], None
+    for k in range(pairs):
+        order = (False, True) if k % 2 == 0 else (True, False)
+        got = {}
+        for recorded in order:
+            got[recorded] = _episode(run, tree_path, target if recorded else None)
+        b, r = got[False], got[True]
+        if b["actions"] != r["actions"]:
+            raise RuntimeError("the recorded episode took other actions than the bare one")
+        ratios.append((r["tick_s"] + r["record_s"]) / b["tick_s"] - 1.0)
+        direct.append(r["record_s"] / r["tick_s"])
+        bare_ms.append(1000 * b["tick_s"] / b["steps"])
+        rec_ms.append(1000 * (r["tick_s"] + r["record_s"]) / r["steps"])
+        last = r
+    tmp.cleanup()
+    return {
+        "ticks_recorded": last["ticks_recorded"],
+        "nodes": last["nodes"],
+        "candidates": last["candidates"],
+        "pairs": pairs,
+        "tick_ms": statistics.median(bare_ms),
+        "recorded_tick_ms": statistics.median(rec_ms),
+        "overhead": statistics.median(ratios),
+        "direct": statistics.median(direct),
+        "bytes_per_tick": last["file_bytes"] / max(1, last["ticks_recorded"]),
+        "file_bytes": last["file_bytes"],
+    }
+
+
+def measure_harness(steps: int = 300, pairs: int = 5, tree_path: str | os.PathLike = SHIPPED_TREE,
+                    path: str | os.PathLike | None = None) -> dict:
+    """The shipped executive (``trees/consistnav.yaml``) on the world-free harness, ~200 candidates.
+
+    The tick is the real executive's: Perceive, UpdateMaps, UpdateCandidateMemory, the state
+    branches, PlanAction, the guards, EmitAction, over :func:`crowded_script`'s world.
+    """
+    from consistnav_bt.harness import Harness
+
+    def run(compiled, on_tick):
+        return Harness(crowded_script()).run(compiled, max_steps=steps, on_tick=on_tick)
+
+    return _paired(run, tree_path, pairs, path)
+
+
+def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str = "bed",
+                    tree_path: str | os.PathLike = SHIPPED_TREE, path: str | os.PathLike | None = None) -> dict:
+    """The shipped executive in a real pybullet episode: the tick includes perception (the
+    simulated detector and depth projection), mapping and planning; 320x240 frames."""
+    from consistnav_bt.loop import run_episode
+    from consistnav_bt.navstack import NavigationStack
+    from consistnav_bt.sim.generator import generate
+    from consistnav_bt.sim.types import CameraSpec
+    from consistnav_bt.sim.world import PyBulletWorld
+
+    scene = generate(seed)
+
+    def run(compiled, on_tick):
+        world = PyBulletWorld(scene, CameraSpec(), seed=seed)
+        try:
+            stack = NavigationStack.for_world(world, seed=seed)
+            compiled.tree.setup()
+            return run_episode(compiled.tree, world, stack, target, max_steps=steps, on_tick=on_tick)
+        finally:
+            world.close()
+
+    return _paired(run, tree_path, pairs, path)
+
+
+def _report(title: str, r: dict) -> None:
+    print(f"{title}: {r['nodes']} nodes, {r['ticks_recorded']} recorded ticks" +
+          (f", {r['candidates']} candidates" if "candidates" in r else "") +
+          (f", {r['pairs']} bare/recorded episode pairs" if "pairs" in r else ""))
+    print(f"  tick (bare):      {r['tick_ms']:.3f} ms")
+    print(f"  tick (recorded):  {r['recorded_tick_ms']:.3f} ms")
+    extra = f"; the recorder alone {100 * r['direct']:.1f} %" if "direct" in r else ""
+    print(f"  overhead:         {100 * r['overhead']:.1f} % of the tick (target <= 15 %){extra}")
+    print(f"  size:             {r['bytes_per_tick']:.0f} bytes per tick (gzip level 1), {r['file_bytes']} bytes in all")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ticks", type=int, default=2000, help="recorded ticks (as many bare ones)")
-    parser.add_argument("--block", type=int, default=50, help="ticks per timed block")
+    parser.add_argument("--ticks", type=int, default=2000, help="synthetic tree: recorded ticks (as many bare ones)")
+    parser.add_argument("--block", type=int, default=50, help="synthetic tree: ticks per timed block")
+    parser.add_argument("--steps", type=int, default=300, help="harness: steps per episode")
+    parser.add_argument("--pairs", type=int, default=5, help="harness: bare/recorded episode pairs")
+    parser.add_argument("--episode-steps", type=int, default=150, help="pybullet episode: steps (0: skip)")
+    parser.add_argument("--only", choices=("synthetic", "harness", "episode"), help="run one configuration")
     args = parser.parse_args(argv)
-    r = measure(args.ticks, args.block)
     print(f"machine: nproc {os.cpu_count()}, python {platform.python_version()}, {platform.platform()}")
-    print(f"tree: {r['nodes']} nodes; {r['ticks_recorded']} recorded ticks interleaved with as many bare ones")
-    print(f"tick (bare):      {r['tick_ms']:.3f} ms")
-    print(f"tick (recorded):  {r['recorded_tick_ms']:.3f} ms")
-    print(f"overhead:         {100 * r['overhead']:.1f} % of the tick (target <= 15 %)")
-    print(f"size:             {r['bytes_per_tick']:.0f} bytes per tick (gzip level 1), {r['file_bytes']} bytes in all")
-    return 0 if r["overhead"] <= 0.15 else 1
+    ok = True
+    if args.only in (None, "synthetic"):
+        r = measure(args.ticks, args.block)
+        _report("synthetic executive-shaped tree (interleaved blocks of "
+                f"{args.block} ticks)", r)
+        ok &= r["overhead"] <= 0.15
+    if args.only in (None, "harness"):
+        r = measure_harness(args.steps, args.pairs)
+        _report("trees/consistnav.yaml on the harness", r)
+        ok &= r["overhead"] <= 0.15
+    if args.only in (None, "episode") and args.episode_steps > 0:
+        r = measure_episode(args.episode_steps)
+        _report("trees/consistnav.yaml in a pybullet episode (perception, mapping, planning)", r)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
