@@ -472,3 +472,248 @@ def test_bytes_per_tick_of_the_benchmark_tree_stay_small(tmp_path):
     snap = read_snapshot(tmp_path / "bench.snap.jsonl.gz")
     assert snap.warning is None and len(snap) == 200 and len(snap.nodes) == r["nodes"] >= 35
     assert not math.isnan(r["overhead"])
+
+
+# -- speed: the fast paths give the same summaries, and unneeded summaries are skipped ---------
+class Mode(__import__("enum").IntEnum):
+    A = 1
+
+
+class Label(str):
+    pass
+
+
+@dataclasses.dataclass(frozen=True)
+class Frozen:
+    xy: tuple
+    name: str = "f"
+
+
+@dataclasses.dataclass
+class WithArrays:
+    pos: np.ndarray
+    rows: list
+    score: float = float("nan")
+    nested: dict = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class SnapDataclass:
+    a: int = 1
+
+    def snapshot(self):
+        return {"a": self.a, "np": np.int64(4)}
+
+
+class Plain:
+    def __init__(self):
+        self.x = 1
+
+
+class InstanceSnapshot:
+    def __init__(self):
+        self.snapshot = lambda: {"from": "instance"}
+
+
+def _generic_summarise(value):
+    """The summary by the original isinstance rules only (no per-type table)."""
+    from consistnav_bt.debug import summary as sm
+
+    class AllGeneric(dict):
+        def get(self, key, default=None):
+            return sm._summarise_generic
+
+    saved = sm._HANDLERS
+    sm._HANDLERS = AllGeneric()
+    try:
+        return sm.summarise(value)
+    finally:
+        sm._HANDLERS = saved
+
+
+def _reference_json_safe(value, depth=0):
+    """summary.json_safe as it was before its fast path (the reference)."""
+    from consistnav_bt.debug import summary as sm
+    if isinstance(value, (bool, int, str, type(None))):
+        return value
+    if isinstance(value, float):
+        return sm.json_float(float(value))
+    if isinstance(value, np.generic):
+        return _reference_json_safe(value.item(), depth)
+    if depth >= sm.MAX_DEPTH + 2:
+        return {"$type": type(value).__name__}
+    if isinstance(value, (list, tuple)):
+        if len(value) > sm.MAX_SAFE_ITEMS:
+            return sm.list_summary(value, depth)
+        return [_reference_json_safe(v, depth + 1) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _reference_json_safe(v, depth + 1) for k, v in value.items()}
+    if isinstance(value, np.ndarray) and value.size <= sm.MAX_SAFE_ITEMS and value.dtype.kind in "biuf":
+        return sm._json_list(value.tolist())
+    return _generic_summarise_at(value, depth + 1)
+
+
+def _generic_summarise_at(value, depth):
+    from consistnav_bt.debug import summary as sm
+    return sm._summarise(value, depth)
+
+
+SPECIAL_VALUES = [
+    Mode.A, Label("x" * 300), np.str_("np"), np.float32(1.5), np.float64("nan"), np.int8(-3), np.bool_(False),
+    np.array([1.0, np.inf, 2.0]), np.array([[1.0, np.nan], [3.0, 4.0]]), np.arange(6, dtype=np.int16),
+    np.array(2.5), np.array([True, False]), np.zeros(0), np.array(["a", "b"]), np.ones(40, dtype=np.float32),
+    Frozen((1, 2)), WithArrays(np.array([1.0, 2.0]), [Frozen((3,))], nested={"k": [1, (2, 3)]}),
+    SnapDataclass(), Plain(), InstanceSnapshot(), Broken(), Spec, Plain, int, object(),
+    {i: i for i in range(40)}, {1: {2: {3: {4: {5: {6: [7]}}}}}}, [[[[[[[1]]]]]]], (1, "a", None, 2.5),
+    [float("inf"), -0.0, 1e300, True, None], list(range(30)), tuple(range(9)), "s", "", 0, -1, 1.25,
+    [Mode.A, Label("y"), np.float64(3.0)], {"a": Plain(), "b": np.arange(3.0)},
+]
+
+
+@pytest.mark.parametrize("value", SPECIAL_VALUES, ids=lambda v: type(v).__name__)
+def test_the_per_type_table_gives_the_generic_rules_summary(value):
+    fast, generic = summarise(value), _generic_summarise(value)
+    assert json.dumps(fast, sort_keys=True) == json.dumps(generic, sort_keys=True)
+    assert fast == generic or json.dumps(fast) == json.dumps(generic)  # NaN-free equality
+
+
+@settings(max_examples=200, deadline=None)
+@given(json_values)
+def test_fast_summaries_and_json_safe_equal_the_references(value):
+    from consistnav_bt.debug.summary import json_safe
+    assert json.dumps(summarise(value)) == json.dumps(_generic_summarise(value))
+    assert json.dumps(json_safe(value)) == json.dumps(_reference_json_safe(value))
+
+
+def test_json_safe_of_special_values_equals_the_reference():
+    from consistnav_bt.debug.summary import json_safe
+    for value in SPECIAL_VALUES + [[SPECIAL_VALUES], {"rows": [[np.int64(1), 0.5, "low"]] * 3}]:
+        assert json.dumps(json_safe(value), sort_keys=True) == json.dumps(_reference_json_safe(value), sort_keys=True)
+
+
+def test_candidate_memory_counts_its_mutations_and_nothing_else():
+    from consistnav_bt.memory import CandidateMemory
+
+    mem = CandidateMemory()
+    revs = [mem.snapshot_revision]
+
+    def bumped():
+        revs.append(mem.snapshot_revision)
+        return revs[-1] > revs[-2]
+
+    mem.update(np.array([[1.0, 2.0], [4.0, 4.0]]), np.array([True, True]), np.array([0.8, 0.7]),
+               np.array([0.3, 0.2]), t=0)
+    assert bumped()
+    for read in (lambda: mem.snapshot(), lambda: mem.ranked(0), lambda: mem.viable(0), lambda: mem.row(0),
+                 lambda: mem.window(0), lambda: mem.tiers(), lambda: mem.top_viable(0), lambda: mem.dock_of(0),
+                 lambda: mem.is_viable(0, 0), lambda: mem.priority(0), lambda: len(mem)):
+        read()
+        assert not bumped()
+    mem.observe_agent(np.array([50.0, 50.0]), 1)  # near no candidate: nothing written
+    assert not bumped()
+    for mutate in (lambda: mem.observe_agent(np.array([1.0, 2.0]), 1), lambda: mem.refresh(2),
+                   lambda: mem.reset_window(0), lambda: mem.mark_verified(0, 2),
+                   lambda: mem.set_dock(0, np.array([1.5, 2.0])), lambda: mem.set_dock(0, None),
+                   lambda: mem.penalize(0, 0.5, 3), lambda: mem.mark_failed(1, 3),
+                   lambda: mem.update(np.zeros((0, 2)), np.zeros(0, bool), np.zeros(0), np.zeros(0), t=4)):
+        mutate()
+        assert bumped()
+    assert mem.snapshot()["size"] == 2 and mem.row(1)["f"] == 1  # behaviour as before
+
+
+class Counted:
+    """A snapshot() object that counts its calls; ``snapshot_revision`` like the candidate memory."""
+
+    def __init__(self, with_revision=True):
+        self.rows = [[0, 0.5]]
+        self.calls = 0
+        if with_revision:
+            self.snapshot_revision = 0
+
+    def touch(self, same_table=False):
+        if not same_table:
+            self.rows.append([len(self.rows), 0.5])
+        if hasattr(self, "snapshot_revision"):
+            self.snapshot_revision += 1
+
+    def snapshot(self):
+        self.calls += 1
+        return {"rows": [list(r) for r in self.rows]}
+
+
+def test_snapshot_is_called_only_when_the_revision_moves():
+    tracker = ChangeTracker()
+    obj, legacy = Counted(), Counted(with_revision=False)
+    store = {"/memory/pcm": obj, "/memory/legacy": legacy}
+    changes = []
+    for t in range(20):
+        if t % 4 == 1:
+            obj.touch()
+            legacy.touch()
+        if t % 4 == 3:
+            obj.touch(same_table=True)  # mutated back to the same table: not a change
+        changed, _ = tracker.diff(store)
+        changes.append("/memory/pcm" in changed)
+        assert ("/memory/legacy" in changed) == changes[-1]  # same changes without the counter
+    assert changes == [True] + [t % 4 == 1 for t in range(1, 20)]
+    assert obj.calls == 1 + 5 + 5  # the baseline, then once per revision: not on the 9 still ticks
+    assert legacy.calls == 20      # without the counter, every tick
+    assert tracker.snapshots == obj.calls + legacy.calls
+
+
+def test_equal_new_scalars_and_tuples_are_not_resummarised():
+    tracker = ChangeTracker()
+    store = {"/a/int": 1000, "/a/float": float("nan"), "/a/str": "x" * 300, "/a/tup": (1, 2.5, "a"),
+             "/a/flag": True}
+    tracker.diff(store)
+    base = tracker.summaries
+    for _ in range(5):  # new objects with equal values each time
+        store["/a/int"] = int("1000")
+        store["/a/float"] = float("nan")  # NaN equals NaN here (as its summary "NaN" does)
+        store["/a/str"] = "".join(["x"] * 300)
+        store["/a/tup"] = tuple([1, 2.5, "a"])
+        assert tracker.diff(store) == ({}, [])
+    assert tracker.summaries == base
+    store["/a/tup"] = (1, 2.5, "b")
+    store["/a/flag"] = 1  # an int equal to True is another value: its summary is compared
+    changed, _ = tracker.diff(store)
+    assert changed == {"/a/tup": [1, 2.5, "b"]}
+
+
+def test_the_shipped_tree_records_every_change_with_few_wasted_summaries(tmp_path):
+    """The deterministic proxy of the overhead bound (timing stays in the benchmark).
+
+    The shipped executive on the harness with ~200 candidates: every recorded pcm table is
+    the memory's own snapshot() at that tick (nothing lost), and the recorder computes few
+    summaries it then finds unchanged (at most 5 a tick, of ~30 keys; 3.7 now).
+    """
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from benchmarks.bench_snapshots import crowded_script
+    from consistnav_bt.debug.summary import json_safe
+    from consistnav_bt.harness import Harness
+    from consistnav_bt.tree import compile_file
+
+    compiled = compile_file(ROOT / "trees" / "consistnav.yaml")
+    path = tmp_path / "shipped.snap.jsonl.gz"
+    truth = []
+    with SnapshotRecorder(path, compiled, post_tick=False) as rec:
+        def on_tick(step, store):
+            rec.on_tick(step, store)
+            pcm = store.get("/memory/pcm")
+            truth.append(json.loads(json.dumps(json_safe(pcm.snapshot()))) if pcm is not None else None)
+        result = Harness(crowded_script()).run(compiled, max_steps=120, on_tick=on_tick)
+    tracker = rec._tracker
+    snap = read_snapshot(path)
+    assert snap.warning is None and len(snap) == result.steps == 120
+    assert len(blackboard.storage()["/memory/pcm"]) >= 150
+    recorded = sum(len(t.changed) for t in snap.ticks)
+    wasted = tracker.summaries - recorded
+    assert 0 <= wasted <= 5 * len(snap), (tracker.summaries, recorded)
+    current = None
+    for tick, table in zip(snap.ticks, truth):
+        if "/memory/pcm" in tick.changed:
+            current = tick.changed["/memory/pcm"]["snapshot"]
+        assert current == table, tick.index
+    keys = len(snap.ticks[0].changed)
+    assert keys >= 25 and recorded / len(snap) < keys * 0.6  # most keys are not re-recorded

@@ -67,13 +67,15 @@ import py_trees
 from consistnav_bt import blackboard
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.summary import (SUMMARY_ONLY, ArrayCapture, capture_array, finish_captures,
-                                         fingerprint, summarise)
-
-_IMMUTABLE = (str, int, float, bool, type(None), bytes, complex)
+                                         fingerprint, instance_attr, summarise)
 
 
 class _TickVisitor(py_trees.visitors.VisitorBase):
-    """Records ``{node.id: status}`` for the nodes a tick reached; ``fresh`` after each tick."""
+    """Records ``{node: status}`` for the nodes a tick reached; ``fresh`` after each tick.
+
+    Keyed by the node object itself (identity hash, in C) rather than ``node.id`` (a UUID,
+    hashed in Python): py_trees calls :meth:`run` for every node of every tick.
+    """
 
     def __init__(self) -> None:
         super().__init__(full=False)
@@ -85,7 +87,7 @@ class _TickVisitor(py_trees.visitors.VisitorBase):
         self.fresh = False
 
     def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
-        self.visited[behaviour.id] = behaviour.status
+        self.visited[behaviour] = behaviour.status
 
     def finalise(self) -> None:
         self.fresh = True
@@ -97,6 +99,9 @@ class ChangeTracker:
     :meth:`diff` returns ``(changed, removed)``: ``{key: summary}`` for keys that are new or
     changed, and the sorted keys that disappeared. See the recorder's module docstring for
     how a change is detected without comparing big values.
+
+    ``summaries`` counts the summaries computed (and ``snapshots`` the ``snapshot()`` calls
+    among them) since the tracker was made: the work change detection could not avoid.
     """
 
     def __init__(self) -> None:
@@ -105,14 +110,21 @@ class ChangeTracker:
         #: Array captures handed out since the last :meth:`finish` (their summaries are
         #: computed together, vectorised).
         self.pending: list[ArrayCapture] = []
+        #: Summaries computed so far (top-level values; see the class docstring).
+        self.summaries = 0
+        #: ``snapshot()`` summaries among them.
+        self.snapshots = 0
 
     def summary_of(self, value: Any, key: str) -> Any:
         """The summary of a top-level value; arrays are captured, to be finished later."""
-        if isinstance(value, np.ndarray):
+        self.summaries += 1
+        if type(value) is np.ndarray or isinstance(value, np.ndarray):
             captured = capture_array(value, force_sample=key in SUMMARY_ONLY)
-            if isinstance(captured, ArrayCapture):
+            if type(captured) is ArrayCapture:
                 self.pending.append(captured)
             return captured
+        if _has_snapshot(value):
+            self.snapshots += 1
         return summarise(value, key)
 
     def finish(self) -> None:
@@ -126,16 +138,29 @@ class ChangeTracker:
         now: dict[str, tuple[Any, Any, Any]] = {}
         changed: dict[str, Any] = {}
         kept = 0
+        immutable = _IMMUTABLE_TYPES
+        scalars = _SCALAR_TYPES
         for key, value in store.items():
             old = prev.get(key)
             if old is None:
-                entry, is_change = (value, fingerprint(value, key), self.summary_of(value, key)), True
+                entry = (value, fingerprint(value, key), self.summary_of(value, key))
+                changed[key] = entry[2]
+                now[key] = entry
+                continue
+            kept += 1
+            cls = type(value)
+            old_value = old[0]
+            if old_value is value:
+                if cls in immutable:  # the commonest case: the same str, int, None...
+                    now[key] = old
+                    continue
+                entry, is_change = self._same_object(key, value, old)
+            elif cls in scalars and type(old_value) is cls and (
+                    value == old_value or (value != value and old_value != old_value)):
+                now[key] = (value, None, old[2])  # an equal scalar (NaN equals NaN here)
+                continue
             else:
-                kept += 1
-                if old[0] is value:
-                    entry, is_change = self._same_object(key, value, old)
-                else:
-                    entry, is_change = self._new_object(key, value, old)
+                entry, is_change = self._new_object(key, value, old)
             now[key] = entry
             if is_change:
                 changed[key] = entry[2]
@@ -147,20 +172,31 @@ class ChangeTracker:
         """The entry for a value that is the object seen last tick (maybe mutated in place)."""
         if _is_immutable(value) or _is_opaque(value):
             return old, False
+        if type(value) is tuple and _all_scalars(value):
+            return old, False
         token = fingerprint(value, key)
         if token is not None:
             if token == old[1]:
                 return old, False
-            return (value, token, self.summary_of(value, key)), True
-        summary = summarise(value, key)
+            summary = self.summary_of(value, key)
+            if token[0] == "snapshot_revision" and summary == old[2]:
+                return (value, token, summary), False  # mutated, but to the same table
+            return (value, token, summary), True
+        summary = self.summary_of(value, key)
         return (value, token, summary), summary != old[2]
 
     def _new_object(self, key: str, value: Any, old: tuple) -> tuple[tuple, bool]:
         """The entry for a key that now holds a different object than last tick."""
+        cls = type(value)
+        if cls is tuple:
+            old_value = old[0]
+            if (type(old_value) is tuple and len(value) == len(old_value) and _all_scalars(value)
+                    and _all_scalars(old_value) and value == old_value):
+                return (value, None, old[2]), False  # an equal tuple of scalars
         token = fingerprint(value, key)
         if type(token) is tuple and token[0] == "list":
             token = None  # a new list: compare its summary (item identities say nothing)
-        if isinstance(value, np.ndarray):
+        if cls is np.ndarray or isinstance(value, np.ndarray):
             if key in SUMMARY_ONLY:
                 return (value, token, self.summary_of(value, key)), True  # a new frame is a change
             if token is not None and token == old[1]:
@@ -169,30 +205,68 @@ class ChangeTracker:
             if token is None and type(summary) is list and summary == old[2]:
                 return (value, token, summary), False  # a small array with the same values
             return (value, token, summary), True
-        summary = summarise(value, key)
+        summary = self.summary_of(value, key)
         if summary == old[2] and (_is_immutable(value) or not _is_opaque(value)):
             return (value, token, summary), False
         return (value, token, summary), True
 
 
+_IMMUTABLE = (str, int, float, bool, type(None), bytes, complex)
+_IMMUTABLE_TYPES = frozenset(_IMMUTABLE)
+_SCALAR_TYPES = frozenset({str, int, float, bool, type(None)})
+_IMMUTABLE_BY_TYPE: dict[type, bool] = {}
+_STRUCTURED_BY_TYPE: dict[type, bool] = {}
+
+
+def _all_scalars(items: tuple) -> bool:
+    scalars = _SCALAR_TYPES
+    for v in items:
+        if type(v) not in scalars:
+            return False
+    return True
+
+
 def _is_immutable(value: Any) -> bool:
     cls = type(value)
-    if cls in _IMMUTABLE_TYPES or isinstance(value, _IMMUTABLE):
-        return True
-    params = getattr(cls, "__dataclass_params__", None)
-    return params is not None and params.frozen
-
-
-_IMMUTABLE_TYPES = frozenset(_IMMUTABLE)
+    known = _IMMUTABLE_BY_TYPE.get(cls)
+    if known is None:
+        if cls in _IMMUTABLE_TYPES or issubclass(cls, _IMMUTABLE):
+            known = True
+        else:
+            params = getattr(cls, "__dataclass_params__", None)
+            known = params is not None and bool(params.frozen)
+        if len(_IMMUTABLE_BY_TYPE) < 4096:
+            _IMMUTABLE_BY_TYPE[cls] = known
+    return known
 
 
 def _is_opaque(value: Any) -> bool:
     """An object the summary can only name by type: compare it by identity alone."""
-    if isinstance(value, (list, tuple, dict, np.ndarray)) or hasattr(type(value), "__dataclass_fields__"):
+    cls = type(value)
+    structured = _STRUCTURED_BY_TYPE.get(cls)
+    if structured is None:
+        structured = issubclass(cls, (list, tuple, dict, np.ndarray)) or hasattr(cls, "__dataclass_fields__")
+        if len(_STRUCTURED_BY_TYPE) < 4096:
+            _STRUCTURED_BY_TYPE[cls] = structured
+    if structured:
         return False
-    if getattr(value, "revision", None) is not None:
+    if instance_attr(value, "snapshot_revision") is not None or instance_attr(value, "revision") is not None:
         return False
-    return not callable(getattr(value, "snapshot", None))
+    return not callable(instance_attr(value, "snapshot"))
+
+
+def _has_snapshot(value: Any) -> bool:
+    """Whether the summary of ``value`` calls its ``snapshot()`` (by its class; for counting)."""
+    cls = type(value)
+    known = _SNAPSHOT_BY_TYPE.get(cls)
+    if known is None:
+        known = callable(getattr(cls, "snapshot", None)) and not issubclass(cls, type)
+        if len(_SNAPSHOT_BY_TYPE) < 4096:
+            _SNAPSHOT_BY_TYPE[cls] = known
+    return known
+
+
+_SNAPSHOT_BY_TYPE: dict[type, bool] = {}
 
 
 class SnapshotRecorder:
@@ -241,8 +315,10 @@ class SnapshotRecorder:
         #: Ticks recorded so far (the next tick's index).
         self.ticks = 0
         self._nodes = fmt.tree_nodes(tree.root)
-        self._index = {n.id: i for i, n in enumerate(self._nodes)}
-        self._codes = fmt.STATUS_CODES
+        self._index = {n: i for i, n in enumerate(self._nodes)}
+        # Status -> code by the enum member's identity (Enum.__hash__ runs in Python)
+        self._codes = {id(status): code for status, code in fmt.STATUS_CODES.items()}
+        self._blank = [fmt.NOT_TICKED] * len(self._nodes)
         self._visitor = _TickVisitor()
         self._tracker = ChangeTracker()
         self._buffer: list[dict[str, Any]] = []
@@ -334,12 +410,13 @@ class SnapshotRecorder:
             return None
         self._visitor.fresh = False
         store = blackboard.storage()
-        codes = [fmt.NOT_TICKED] * len(self._nodes)
+        codes = self._blank.copy()
         index = self._index
-        for uid, status in self._visitor.visited.items():
-            i = index.get(uid)
+        by_id = self._codes
+        for node, status in self._visitor.visited.items():
+            i = index.get(node)
             if i is not None:
-                codes[i] = self._codes.get(status, "I")
+                codes[i] = by_id.get(id(status), "I")
         changed, removed = self._tracker.diff(store)
         if step is None:
             step = store.get("/obs/step", self.ticks)
@@ -369,7 +446,7 @@ class SnapshotRecorder:
         if not self._buffer or self._file is None:
             return
         self._tracker.finish()
-        data = b"".join(_line(_finished(line)) for line in self._buffer)
+        data = _lines([_finished(line) for line in self._buffer])
         self._buffer.clear()
         self._file.write(_gzip_member(data, self.level))
         self._file.flush()
@@ -390,5 +467,18 @@ def _gzip_member(data: bytes, level: int) -> bytes:
     return comp.compress(data) + comp.flush()
 
 
+#: One encoder for every line: compact separators, no circularity check (summaries are
+#: trees by construction), NaN refused (summaries spell non-finite floats as strings).
+_ENCODE = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False,
+                           check_circular=False).encode
+
+
 def _line(obj: dict[str, Any]) -> bytes:
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode("utf-8") + b"\n"
+    return (_ENCODE(obj) + "\n").encode("utf-8")
+
+
+def _lines(objs: list[dict[str, Any]]) -> bytes:
+    """Many lines at once: encode each, join the text, one UTF-8 encode."""
+    if not objs:
+        return b""
+    return ("\n".join(map(_ENCODE, objs)) + "\n").encode("utf-8")

@@ -84,7 +84,12 @@ def summarise(value: Any, key: str | None = None) -> Any:
     return _summarise(value, 0)
 
 
-def _summarise(value: Any, depth: int) -> Any:
+def _summarise_generic(value: Any, depth: int) -> Any:
+    """The rules of the module docstring, by ``isinstance`` tests, for any value.
+
+    :func:`_summarise` dispatches on the exact type instead and comes here for every type
+    its table does not handle; the two give the same summary for every value (tested).
+    """
     if isinstance(value, _SCALARS):
         if isinstance(value, str) and len(value) > MAX_STR:
             return value[:MAX_STR] + "..."
@@ -121,13 +126,151 @@ def _summarise(value: Any, depth: int) -> Any:
     return {"$type": type(value).__name__}
 
 
+def _summarise(value: Any, depth: int) -> Any:
+    """:func:`_summarise_generic`'s summary, through a table of handlers by exact type.
+
+    Most blackboard values are of a few types (str, int, float, None, small arrays, lists
+    of dataclasses, the candidate memory), so resolving the rule once per type instead of a
+    chain of ``isinstance`` tests per value is most of the cost of a summary.
+    """
+    handler = _HANDLERS.get(type(value))
+    if handler is None:
+        handler = _handler_for(type(value))
+    return handler(value, depth)
+
+
+def _h_same(value: Any, depth: int) -> Any:
+    return value
+
+
+def _h_str(value: str, depth: int) -> Any:
+    return value if len(value) <= MAX_STR else value[:MAX_STR] + "..."
+
+
+def _h_float(value: float, depth: int) -> Any:
+    return value if value - value == 0.0 else json_float(value)
+
+
+def _h_float_like(value: Any, depth: int) -> Any:
+    return json_float(float(value))
+
+
+def _h_ndarray(value: np.ndarray, depth: int) -> Any:
+    return array_summary(value)
+
+
+def _h_generic_scalar(value: np.generic, depth: int) -> Any:
+    return _summarise(value.item(), depth)
+
+
+def _h_sequence(value: list | tuple, depth: int) -> Any:
+    if depth >= MAX_DEPTH:
+        return {"$type": type(value).__name__}
+    return list_summary(value, depth)
+
+
+def _h_dict(value: dict, depth: int) -> Any:
+    if depth >= MAX_DEPTH:
+        return {"$type": "dict"}
+    if len(value) > MAX_KEYS:
+        return _summarise_generic(value, depth)
+    return {(k if type(k) is str else str(k)): _summarise(v, depth + 1) for k, v in value.items()}
+
+
+class _DataclassHandler:
+    """Summarises instances of one dataclass by its (cached) field names."""
+
+    __slots__ = ("names", "type_name")
+
+    def __init__(self, cls: type):
+        self.names = tuple(f.name for f in dataclasses.fields(cls))
+        self.type_name = cls.__name__
+
+    def __call__(self, value: Any, depth: int) -> Any:
+        if depth >= MAX_DEPTH or "snapshot" in getattr(value, "__dict__", ()):
+            return _summarise_generic(value, depth)
+        out: dict[str, Any] = {"$type": self.type_name}
+        d = depth + 1
+        for name in self.names:
+            v = getattr(value, name, None)
+            t = type(v)
+            if t is int or t is bool or v is None or (t is float and v - v == 0.0):
+                out[name] = v  # inline, as in list_summary
+            else:
+                out[name] = _summarise(v, d)
+        return out
+
+
+def _handler_for(cls: type) -> Any:
+    """The handler of exact type ``cls`` (cached in :data:`_HANDLERS`)."""
+    if cls in (bool, int, type(None)):
+        handler = _h_same
+    elif cls is str:
+        handler = _h_str
+    elif cls is float:
+        handler = _h_float
+    elif cls is np.ndarray:
+        handler = _h_ndarray
+    elif issubclass(cls, float) and not issubclass(cls, _SCALARS):
+        handler = _h_float_like
+    elif issubclass(cls, np.generic) and not issubclass(cls, (float, *_SCALARS, np.ndarray)):
+        handler = _h_generic_scalar
+    elif cls is list or cls is tuple:
+        handler = _h_sequence
+    elif cls is dict:
+        handler = _h_dict
+    elif (dataclasses.is_dataclass(cls) and not issubclass(cls, (type, *_SCALARS, float, list, tuple, dict,
+                                                                 np.ndarray, np.generic))
+          and getattr(cls, "snapshot", None) is None
+          and cls.__getattribute__ is object.__getattribute__ and not hasattr(cls, "__getattr__")):
+        handler = _DataclassHandler(cls)
+    elif (not dataclasses.is_dataclass(cls) and _plain_attrs(cls)
+          and not issubclass(cls, (*_SCALARS, float, list, tuple, dict, np.ndarray, np.generic))):
+        handler = _OpaqueHandler(cls)
+    else:
+        handler = _summarise_generic
+    if len(_HANDLERS) < 4096:  # classes made on the fly must not grow the table forever
+        _HANDLERS[cls] = handler
+    return handler
+
+
+_HANDLERS: dict[type, Any] = {}
+
+
 def json_safe(value: Any, depth: int = 0) -> Any:
     """``value`` as plain JSON, without shortening (lists up to :data:`MAX_SAFE_ITEMS` items).
 
     For what an object's own ``snapshot()`` returns: numpy scalars become Python scalars,
     arrays and tuples lists, dict keys strings, non-finite floats strings; anything else
-    is summarised by :func:`summarise`'s rules.
+    is summarised by :func:`summarise`'s rules. Plain lists, dicts and scalars (what a
+    ``snapshot()`` table is made of) take a fast path; the result is the same as
+    :func:`_json_safe_generic`'s.
     """
+    cls = type(value)
+    if cls is str or cls is int or cls is bool or value is None:
+        return value
+    if cls is float:
+        return value if value - value == 0.0 else json_float(value)
+    if depth < MAX_DEPTH + 2:
+        if cls is list or cls is tuple:
+            if len(value) > MAX_SAFE_ITEMS:
+                return list_summary(value, depth)
+            out = []
+            append = out.append
+            for v in value:
+                t = type(v)
+                if t is str or t is int or t is bool or v is None or (t is float and v - v == 0.0):
+                    append(v)
+                else:
+                    append(json_safe(v, depth + 1))
+            return out
+        if cls is dict:
+            return {(k if type(k) is str else str(k)): json_safe(v, depth + 1) for k, v in value.items()}
+    return _json_safe_generic(value, depth)
+
+
+def _json_safe_generic(value: Any, depth: int = 0) -> Any:
+    """:func:`json_safe` by ``isinstance`` tests, for any value (its slow path)."""
     if isinstance(value, _SCALARS):
         return value
     if isinstance(value, float):
@@ -159,7 +302,16 @@ def json_float(x: float) -> float | str:
 def list_summary(items: list | tuple, depth: int = 0) -> Any:
     """A list: short ones item by item, long ones as ``{"$type": "list", "len", "head", "tail"}``."""
     if len(items) <= MAX_ITEMS:
-        return [_summarise(v, depth + 1) for v in items]
+        d = depth + 1
+        out = []
+        append = out.append
+        for v in items:
+            t = type(v)
+            if t is int or t is bool or v is None or (t is float and v - v == 0.0):
+                append(v)  # the commonest items, inline: their summary is themselves
+            else:
+                append(_summarise(v, d))
+        return out
     return {
         "$type": "list",
         "len": len(items),
@@ -192,7 +344,15 @@ def capture_array(arr: np.ndarray, force_sample: bool = False) -> Any:
     kind = dtype.kind
     size = arr.size
     if size <= SMALL_ARRAY and not force_sample and kind in "biuf":
-        return _json_list(arr.tolist())
+        values = arr.tolist()
+        if kind != "f":
+            return values  # ints and bools are always finite
+        if type(values) is list and arr.ndim == 1:
+            for v in values:
+                if v - v != 0.0:
+                    return _json_list(values)
+            return values
+        return _json_list(values)
     name = _DTYPE_NAMES.get(dtype)
     if name is None:
         name = _DTYPE_NAMES.setdefault(dtype, str(dtype))
@@ -295,7 +455,9 @@ def fingerprint(value: Any, key: str | None = None) -> Any:
     Keys in :data:`SUMMARY_ONLY` are images replaced every step: their token is constant, so
     only a new object counts as a change. For a list: its length and the identities of its
     first and last items (an append, a pop or a replaced end item is seen; an item edited in
-    place is not). For an object with a hashable ``revision`` attribute, that attribute.
+    place is not). For an object with an integer ``snapshot_revision`` attribute (a counter
+    its mutating methods increment), that counter: while it stays the same, ``snapshot()``
+    is not called again. For an object with a hashable ``revision`` attribute, that attribute.
     For anything else, None, meaning "compare the summaries".
     """
     cls = type(value)
@@ -315,7 +477,10 @@ def fingerprint(value: Any, key: str | None = None) -> Any:
         return (value.shape, value.dtype.str, zlib.crc32(data.view(np.uint8).reshape(-1)))
     if cls in _PLAIN:
         return None
-    revision = getattr(value, "revision", None)
+    revision = instance_attr(value, "snapshot_revision")
+    if type(revision) is int:
+        return ("snapshot_revision", revision)
+    revision = instance_attr(value, "revision")
     if revision is not None:
         try:
             hash(revision)
@@ -326,3 +491,48 @@ def fingerprint(value: Any, key: str | None = None) -> Any:
 
 
 _PLAIN = frozenset({dict, tuple, str, int, float, bool, type(None)})
+
+
+#: The attribute names the recorder asks objects for (see :func:`instance_attr`).
+PROTOCOL_ATTRS = ("snapshot", "snapshot_revision", "revision")
+_PLAIN_ATTRS: dict[type, bool] = {}
+
+
+def _plain_attrs(cls: type) -> bool:
+    """True if ``cls`` defines none of :data:`PROTOCOL_ATTRS` and no attribute hooks, so
+    its instances can only have them in their ``__dict__`` (cached per class)."""
+    plain = _PLAIN_ATTRS.get(cls)
+    if plain is None:
+        plain = (not any(hasattr(cls, name) for name in PROTOCOL_ATTRS)
+                 and not hasattr(cls, "__getattr__")
+                 and cls.__getattribute__ is object.__getattribute__
+                 and not issubclass(cls, type))
+        if len(_PLAIN_ATTRS) < 4096:
+            _PLAIN_ATTRS[cls] = plain
+    return plain
+
+
+def instance_attr(value: Any, name: str) -> Any:
+    """``getattr(value, name, None)`` for a name of :data:`PROTOCOL_ATTRS`, without the cost
+    of a failed lookup (an AttributeError raised and caught) for classes that do not define
+    it: most blackboard objects have none of these attributes, and are asked every tick."""
+    cls = type(value)
+    if _plain_attrs(cls):
+        d = getattr(value, "__dict__", None)
+        return None if d is None else d.get(name)
+    return getattr(value, name, None)
+
+
+class _OpaqueHandler:
+    """Summarises instances of a class the rules can only name (``{"$type": name}``)."""
+
+    __slots__ = ("type_name",)
+
+    def __init__(self, cls: type):
+        self.type_name = cls.__name__
+
+    def __call__(self, value: Any, depth: int) -> Any:
+        d = getattr(value, "__dict__", None)
+        if d is not None and "snapshot" in d:
+            return _summarise_generic(value, depth)
+        return {"$type": self.type_name}
