@@ -2,19 +2,35 @@
 
 Run::
 
-    .venv/bin/python -m benchmarks.bench_snapshots [--ticks 2000] [--block 50]
+    .venv/bin/python -m benchmarks.bench_snapshots [--ticks 2000] [--block 50] [--steps 300]
+        [--pairs 5] [--episode-steps 150] [--only synthetic|harness|episode]
 
-The tree is shaped like the executive (about 40 nodes): observe, update maps, update a
-candidate memory of 200 candidates with numpy, a selector of seven state-gated branches
-(four nodes each, one branch runs per tick), plan, three guards, emit. Before every tick
-the "world" publishes fresh ``/obs/rgb`` (240x320x3 uint8), ``/obs/depth`` (240x320
-float32 with NaN holes) and ``/obs/seg`` frames, as :func:`consistnav_bt.loop.run_episode`
-does; a tick costs about 1 ms, like the real executive's.
+Three configurations:
 
-Two copies of the tree tick alternately on the same blackboard, in blocks of ``--block``
-ticks: one bare, one recorded through ``on_tick`` (so each recorded block includes its
-share of gzip flushes). The overhead is the median over block pairs of
-``recorded_time / bare_time - 1``; interleaving cancels drift in the machine's load.
+synthetic
+    A tree shaped like the executive (about 40 nodes): observe, update maps, update a
+    candidate memory of 200 candidates with numpy, a selector of seven state-gated branches
+    (four nodes each, one branch runs per tick), plan, three guards, emit. Before every tick
+    the "world" publishes fresh ``/obs/rgb`` (240x320x3 uint8), ``/obs/depth`` (240x320
+    float32 with NaN holes) and ``/obs/seg`` frames, as :func:`consistnav_bt.loop.run_episode`
+    does; a tick costs about 1 ms. Two copies of the tree tick alternately on the same
+    blackboard, in blocks of ``--block`` ticks: one bare, one recorded through ``on_tick`` (so
+    each recorded block includes its share of gzip flushes). The overhead is the median over
+    block pairs of ``recorded_time / bare_time - 1``; interleaving cancels drift in the
+    machine's load.
+harness
+    The shipped ``trees/consistnav.yaml`` (121 nodes) compiled with
+    :func:`consistnav_bt.tree.compile_file`, driven by the world-free harness over
+    :func:`crowded_script` (about 190 candidates in memory; the agent pursues, verifies and
+    fails over candidates all episode). The executive is one global blackboard, so the two
+    arms cannot interleave tick by tick: ``--pairs`` pairs of identical episodes (``--steps``
+    each, same actions, checked), bare and recorded, alternating which goes first. The
+    overhead is the median over pairs of ``(recorded ticks + recording) / bare ticks - 1``
+    (it includes the py_trees visitor and what the recorder's work costs the next tick in
+    caches); "the recorder alone" is ``recording / recorded ticks``.
+episode
+    The same tree in a real pybullet episode (generated scene 1, target ``toilet``, 320x240
+    frames): the tick includes perception, mapping and planning; paired like the harness.
 """
 
 from __future__ import annotations
@@ -419,7 +435,7 @@ def measure_harness(steps: int = 300, pairs: int = 5, tree_path: str | os.PathLi
     return _paired(run, tree_path, pairs, path)
 
 
-def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str = "bed",
+def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str = "toilet",
                     tree_path: str | os.PathLike = SHIPPED_TREE, path: str | os.PathLike | None = None) -> dict:
     """The shipped executive in a real pybullet episode: the tick includes perception (the
     simulated detector and depth projection), mapping and planning; 320x240 frames."""

@@ -28,13 +28,16 @@ Two ways to hook it in (pick one; both record exactly one line per tick)
 
 Change detection is cheap by design
     The recorder keeps, per key, the previous object, a fingerprint and the summary. A value
-    that is the same object and immutable (str, numbers, None, frozen dataclasses) is
-    unchanged without a look; a same-object array is compared by a CRC of its bytes (of a
-    strided sample above :data:`~consistnav_bt.debug.summary.EXACT_FINGERPRINT_BYTES`); an
-    object with a hashable ``revision`` attribute by that attribute; lists, dicts and objects
-    with ``snapshot()`` by their summary; other objects only by identity. ``/obs/rgb``,
-    ``/obs/depth``, ``/obs/seg`` are never compared: a new frame object is a change. The
-    first tick's ``changed`` holds every key (the baseline).
+    that is the same object and immutable (str, numbers, None, frozen dataclasses, tuples of
+    scalars) is unchanged without a look, and so is a new str/int/float/bool/None (or tuple
+    of them) equal to the previous one; a same-object array is compared by a CRC of its bytes
+    (of a strided sample above :data:`~consistnav_bt.debug.summary.EXACT_FINGERPRINT_BYTES`);
+    an object with an integer ``snapshot_revision`` counter (the candidate memory) is
+    unchanged while the counter is, and ``snapshot()`` is only called when it moved; an
+    object with a hashable ``revision`` attribute is compared by that attribute; lists,
+    dicts and objects with ``snapshot()`` by their summary; other objects only by identity.
+    ``/obs/rgb``, ``/obs/depth``, ``/obs/seg`` are never compared: a new frame object is a
+    change. The first tick's ``changed`` holds every key (the baseline).
 
 Flush policy
     Lines are buffered and written as one gzip member (compression level ``level``, 1 by
