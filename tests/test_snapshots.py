@@ -574,7 +574,6 @@ SPECIAL_VALUES = [
 def test_the_per_type_table_gives_the_generic_rules_summary(value):
     fast, generic = summarise(value), _generic_summarise(value)
     assert json.dumps(fast, sort_keys=True) == json.dumps(generic, sort_keys=True)
-    assert fast == generic or json.dumps(fast) == json.dumps(generic)  # NaN-free equality
 
 
 @settings(max_examples=200, deadline=None)
