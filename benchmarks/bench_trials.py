@@ -3,7 +3,7 @@
 ::
 
     .venv/bin/python -m benchmarks.bench_trials                 # synthetic CPU-bound episodes
-    .venv/bin/python -m benchmarks.bench_trials --real --repeat 1   # the real stack, 8 episodes of default.yaml
+    .venv/bin/python -m benchmarks.bench_trials --real --repeat 1   # the real stack, 16 episodes of default.yaml
 
 Measures
 
@@ -18,7 +18,7 @@ Measures
 The synthetic episode (:mod:`consistnav_bt.trials.synthetic`) burns a fixed amount of CPU
 per step, so it measures the runner and not the simulator; ``--real`` runs
 :func:`consistnav_bt.trials.episode.default_episode_fn` with ``trees/consistnav.yaml`` on the
-first 8 episodes of ``scenes/suites/default.yaml`` instead.
+episodes of ``scenes/suites/default.yaml`` (``--episodes``, default all 16) instead.
 """
 
 from __future__ import annotations
@@ -67,7 +67,8 @@ def timed(tree, suite, out, repeat: int = 1, **kw) -> tuple[float, list[dict]]:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--real", action="store_true",
-                    help="the real stack on the first 8 episodes of scenes/suites/default.yaml")
+                    help="the real stack (trees/consistnav.yaml) on scenes/suites/default.yaml")
+    ap.add_argument("--episodes", type=int, default=16, help="with --real: episodes to run")
     ap.add_argument("--work", type=int, default=1500, help="synthetic CPU rounds per step")
     ap.add_argument("--repeat", type=int, default=3, help="runs per configuration (fastest kept)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.real:
         tree = paths.resolve("trees", "consistnav.yaml")
         suite = "default"
-        kw: dict = {"episodes": 8}
+        kw: dict = {"episodes": args.episodes}
     else:
         tree = tmp / "tree.yaml"
         tree.write_text("version: 1\nname: synthetic\nroot: Running\n")
@@ -100,7 +101,7 @@ def main(argv: list[str] | None = None) -> dict:
         ray.shutdown()
     n = len(rec1)
     results = {
-        "mode": "real (8 episodes of default.yaml, trees/consistnav.yaml)" if args.real else
+        "mode": f"real ({args.episodes} episodes of default.yaml, trees/consistnav.yaml)" if args.real else
                 f"synthetic CPU-bound, {n} episodes, work={args.work}",
         "episodes": n,
         "repeats": rep,
