@@ -94,3 +94,49 @@ def test_real_stack_records_are_the_same_on_1_worker_and_on_ray(smoke, tmp_path)
     ray = run_trial(tree, "smoke", tmp_path / "ray", workers=2, backend="ray", progress=False)
     assert {r["episode_id"]: comparable(r) for r in one.records} == reference
     assert {r["episode_id"]: comparable(r) for r in ray.records} == reference
+
+
+BOOM = '''
+import py_trees
+
+from consistnav_bt.behaviour import Leaf
+
+
+class Boom(Leaf):
+    """Raises at step 3 of episode apartment-0001-e00 (fault injection for the trial tests).
+
+    Usage in YAML::
+
+        - Boom
+    """
+
+    READS = ("/episode/id", "/obs/step")
+
+    def update(self):
+        if self.read("/episode/id") == "apartment-0001-e00" and self.read("/obs/step") == 3:
+            raise RuntimeError("a leaf that raises")
+        return py_trees.common.Status.SUCCESS
+'''
+
+
+def test_a_leaf_that_raises_is_an_error_record_and_the_other_episode_finishes(tmp_path):
+    from consistnav_bt import paths
+    from consistnav_bt.trials.runner import run_trial
+
+    home = tmp_path / "home"
+    (home / "behaviours").mkdir(parents=True)
+    (home / "behaviours" / "boom.py").write_text(BOOM)
+    tree = tmp_path / "boom.yaml"
+    tree.write_text("version: 1\nname: boom\nroot:\n  sequence: [Boom, EmitAction]\n")
+    paths.set_home(home)  # the workers must see the user's behaviours/ too
+    try:
+        result = run_trial(tree, "smoke", tmp_path / "out", workers=2, progress=False)
+    finally:
+        paths.set_home(None)
+    records = {r["episode_id"]: r for r in result.records}
+    failed = records["apartment-0001-e00"]
+    assert failed["error"]["message"] == "RuntimeError: a leaf that raises"
+    assert "boom.py" in failed["error"]["traceback"] and failed["failure_cause"] is None
+    other = records["apartment-0002-e00"]
+    assert other["error"] is None and other["steps"] == 120 and other["failure_cause"]
+    assert result.summary["episodes"] == 2 and result.summary["errors"] == 1
