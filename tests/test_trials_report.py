@@ -101,8 +101,15 @@ def test_render_errors(tmp_path):
         render_episode(tmp_path, "ep-e00", tmp_path / "ep.jpg")
     with pytest.raises(InputError, match="no trace for episode 'nope'"):
         render_episode(tmp_path, "nope", tmp_path / "ep.png")
-    import importlib.util
 
-    if importlib.util.find_spec("imageio_ffmpeg") is None:
-        with pytest.raises(InputError, match="mp4 needs the imageio-ffmpeg package"):
-            render_episode(tmp_path, "ep-e00", tmp_path / "ep.mp4")
+
+def test_render_mp4_is_a_video_of_the_episode(tmp_path):
+    import imageio.v2 as imageio
+
+    make_trace(tmp_path)
+    out = render_episode(tmp_path, "ep-e00", tmp_path / "ep.mp4")
+    reader = imageio.get_reader(out)
+    frames = [f for f in reader]
+    reader.close()
+    assert len(frames) >= 2 and frames[0].shape[0] % 16 == 0 and frames[0].shape[1] % 16 == 0
+    assert not np.array_equal(frames[0], frames[-1])

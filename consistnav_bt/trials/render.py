@@ -10,8 +10,9 @@ The picture (matplotlib) has two panels:
 - below it, the executive state over time: one coloured band per step.
 
 ``.png`` draws the whole episode (the last frame's frontiers and candidates). ``.gif``
-animates it, one frame per trace frame (every 5 ticks by default). ``.mp4`` needs the
-``imageio-ffmpeg`` package, which is not a dependency; without it the command says so.
+animates it, one frame per trace frame (every 5 ticks by default); ``.mp4`` is the same
+animation as H.264 video through ``imageio-ffmpeg`` (a dependency, which ships its own
+ffmpeg binary); if that package is missing the command says so in one line.
 """
 
 from __future__ import annotations
@@ -158,5 +159,15 @@ def render_episode(run_dir: str | Path, episode_id: str, out: str | Path, fps: i
     if suffix == ".gif":
         imageio.mimsave(out, images, duration=1.0 / fps, loop=0)
     else:
-        imageio.mimsave(out, images, fps=fps)
+        imageio.mimsave(out, [_pad_to_block(im) for im in images], fps=fps, macro_block_size=1)
     return out
+
+
+def _pad_to_block(image: np.ndarray, block: int = 16) -> np.ndarray:
+    """``image`` padded with white to a multiple of ``block`` pixels (what H.264 encoders
+    want), instead of letting the writer resize it."""
+    h, w = image.shape[:2]
+    ph, pw = (-h) % block, (-w) % block
+    if not (ph or pw):
+        return image
+    return np.pad(image, ((0, ph), (0, pw), (0, 0)), constant_values=255)
