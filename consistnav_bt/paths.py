@@ -73,3 +73,21 @@ def resolve(name: str, relative: str | os.PathLike) -> Path:
         if p.parts and p.parts[0] == name and (folder / Path(*p.parts[1:])).exists():
             return folder / Path(*p.parts[1:])
     return p
+
+
+def find_suite(name: str | os.PathLike) -> Path:
+    """A suite named on the command line: as given, else under ``scenes/suites/`` or ``scenes/``.
+
+    ``smoke``, ``smoke.yaml``, ``suites/smoke.yaml`` and a path all work; a name that is found
+    nowhere comes back unchanged (the caller reports it).
+    """
+    p = Path(name)
+    if p.is_file():
+        return p
+    candidates = [str(p)] if p.suffix else [str(p) + ".yaml", str(p)]
+    for c in candidates:
+        for rel in (Path("suites") / c, Path(c)):
+            r = resolve("scenes", rel)
+            if r.is_file():
+                return r
+    return p

@@ -34,3 +34,21 @@ def test_resolve_finds_a_content_file_from_anywhere(tmp_path, monkeypatch):
         assert paths.resolve("trees", "trees/mine.yaml") == tmp_path / "trees" / "mine.yaml"
     finally:
         paths.set_home(None)
+
+
+def test_find_suite_takes_a_name_a_file_name_or_a_path(tmp_path):
+    smoke = paths.builtin("scenes") / "suites" / "smoke.yaml"
+    assert paths.find_suite("smoke") == smoke
+    assert paths.find_suite("smoke.yaml") == smoke
+    assert paths.find_suite("suites/smoke.yaml") == smoke
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("version: 1\n")
+    assert paths.find_suite(mine) == mine
+    assert paths.find_suite("no_such_suite") == paths.Path("no_such_suite")
+
+
+def test_scenes_cli_finds_a_suite_by_name(tmp_path, capsys):
+    from consistnav_bt.cli import main
+
+    assert main(["scenes", "show", "--suite", "smoke", "-o", str(tmp_path / "top.png")]) == 0
+    assert (tmp_path / "top.png").stat().st_size > 0

@@ -75,9 +75,7 @@ def _read_suite(path: str) -> dict:
     """The minimal suite reading this command needs (the trial engine owns the full format)."""
     from consistnav_bt import paths
 
-    p = paths.resolve("scenes", path)
-    if not p.is_file():
-        p = paths.resolve("scenes", Path("suites") / path)
+    p = paths.find_suite(path)
     try:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))
     except OSError as exc:

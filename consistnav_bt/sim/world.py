@@ -30,9 +30,10 @@ and ``s * 0.1 rad`` of heading, each turn ``s * 30 deg`` of heading noise; seede
 from __future__ import annotations
 
 import math
+import os
+import sys
 
 import numpy as np
-import pybullet as pb
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.sim import objects as objlib
@@ -40,6 +41,31 @@ from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance, segment_bo
 from consistnav_bt.sim.spec import ObjectSpec, SceneSpec
 from consistnav_bt.sim.types import (AGENT_RADIUS_M, FORWARD, FORWARD_STEP_M, LEFT, RIGHT, STOP,
                                      TURN_ANGLE_RAD, CameraSpec, Observation)
+
+
+
+def _import_pybullet():
+    """Import pybullet without its "pybullet build time" line on stderr.
+
+    The C module prints that line when it loads; every command's stderr is for one-line
+    errors, so the import runs with file descriptor 2 pointed at /dev/null.
+    """
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+        import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    return pybullet
+
+
+pb = _import_pybullet()
 
 #: z-buffer near/far planes (metres); depth outside the camera's range is NaN anyway.
 NEAR_M = 0.1

@@ -270,21 +270,8 @@ def _scene_file(base: Path, relative: str) -> Path:
     return p if p.exists() else paths.resolve("scenes", relative)
 
 
-def resolve_suite_path(path: str | Path) -> Path:
-    """A suite named on the command line: as given, else under ``scenes/suites/`` or ``scenes/``.
-
-    ``smoke``, ``smoke.yaml``, ``suites/smoke.yaml`` and a path all work.
-    """
-    p = Path(path)
-    if p.is_file():
-        return p
-    candidates = [str(p)] if p.suffix else [str(p) + ".yaml", str(p)]
-    for c in candidates:
-        for rel in (Path("suites") / c, Path(c)):
-            r = paths.resolve("scenes", rel)
-            if r.is_file():
-                return r
-    return p
+#: Kept for callers of the old name; the lookup lives in :func:`consistnav_bt.paths.find_suite`.
+resolve_suite_path = paths.find_suite
 
 
 def load_suite(path: str | Path) -> Suite:
