@@ -301,6 +301,44 @@ def test_every_summary_is_strict_json(value):
     json.dumps(summarise(value), allow_nan=False)
 
 
+def _stdlib_line(obj):
+    """How the recorder wrote a line before msgspec (the standard library's json)."""
+    return (json.dumps(obj, separators=(",", ":"), allow_nan=False, ensure_ascii=False) + "\n").encode("utf-8")
+
+
+@settings(max_examples=200, deadline=None)
+@given(json_values)
+def test_encoded_lines_decode_to_what_stdlib_json_wrote(value):
+    from consistnav_bt.debug.recorder import _line, _lines
+    line = {"tick": 3, "changed": {"/k": summarise(value)}}
+    ours, theirs = _line(line), _stdlib_line(line)
+    assert ours.endswith(b"\n") and ours.count(b"\n") == 1
+    decoded = json.loads(ours)
+    assert decoded == json.loads(theirs)
+    assert json.dumps(decoded) == json.dumps(json.loads(theirs))  # same types too (1 vs 1.0 vs true)
+    assert _lines([line, {"end": True}]) == ours + b'{"end":true}\n'
+
+
+def test_encoding_writes_subclassed_scalars_as_stdlib_json_does_and_rejects_the_rest():
+    from consistnav_bt.debug.recorder import _line
+
+    class Count(int):
+        pass
+
+    class Ratio(float):
+        pass
+
+    obj = {"label": Label("x"), "mode": Mode.A, "count": Count(4), "ratio": Ratio(0.25),
+           "text": "caf\u00e9 \u2603 \x00\x1f\t\"\\", "big": 2 ** 70, "neg": -0.0, "exp": [1e16, 1.5e-07, 1e-05]}
+    assert json.loads(_line(obj)) == json.loads(_stdlib_line(obj))
+    assert _line({k: obj[k] for k in ("label", "mode", "count", "ratio", "text", "big", "neg")}) == _stdlib_line(
+        {k: obj[k] for k in ("label", "mode", "count", "ratio", "text", "big", "neg")})
+    with pytest.raises(TypeError):
+        _line({"x": object()})
+    with pytest.raises(ValueError):
+        _line({"x": Ratio("nan")})
+
+
 @settings(max_examples=100, deadline=None)
 @given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=17, max_size=200))
 def test_array_statistics_are_over_the_finite_values(values):

@@ -57,13 +57,13 @@ Example::
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import zlib
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 import py_trees
 
@@ -470,18 +470,36 @@ def _gzip_member(data: bytes, level: int) -> bytes:
     return comp.compress(data) + comp.flush()
 
 
-#: One encoder for every line: compact separators, no circularity check (summaries are
-#: trees by construction), NaN refused (summaries spell non-finite floats as strings).
-_ENCODE = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False,
-                           check_circular=False).encode
+def _enc_hook(obj: Any) -> Any:
+    """What msgspec cannot encode by itself: subclasses of str, int and float (a user's
+    ``class Label(str)``, an ``int`` subclass), written as the standard library's ``json``
+    writes them (their plain value); anything else is a TypeError, as with ``json``."""
+    if isinstance(obj, str):
+        return str.__str__(obj)
+    if isinstance(obj, int):
+        return int.__int__(obj)
+    if isinstance(obj, float):
+        x = float.__float__(obj)
+        if x - x != 0.0:  # as json's allow_nan=False (summaries spell these as strings)
+            raise ValueError("Out of range float values are not JSON compliant")
+        return x
+    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
+
+
+#: One encoder for every line (msgspec: compact, UTF-8, keys in insertion order). Summaries
+#: are plain JSON by construction (str keys, no NaN: non-finite floats are strings), so the
+#: lines decode to exactly what ``json.dumps`` would have written; only the spelling of
+#: some floats differs (``1e16`` for ``1e+16``, ``1.5e-7`` for ``1.5e-07``, ``0.00001`` for
+#: ``1e-05``), the same numbers to any JSON reader.
+_ENCODER = msgspec.json.Encoder(enc_hook=_enc_hook)
 
 
 def _line(obj: dict[str, Any]) -> bytes:
-    return (_ENCODE(obj) + "\n").encode("utf-8")
+    return _ENCODER.encode(obj) + b"\n"
 
 
 def _lines(objs: list[dict[str, Any]]) -> bytes:
-    """Many lines at once: encode each, join the text, one UTF-8 encode."""
+    """Many lines at once, each ending in a newline."""
     if not objs:
         return b""
-    return ("\n".join(map(_ENCODE, objs)) + "\n").encode("utf-8")
+    return _ENCODER.encode_lines(objs)
