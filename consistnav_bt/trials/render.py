@@ -62,7 +62,7 @@ def draw(trace: dict, upto: int | None = None, record: dict | None = None):
     n = len(steps) if upto is None else min(len(steps), upto + 1)
     scene = trace["scene"]
     fig = plt.figure(figsize=(7, 8))
-    ax = fig.add_axes([0.06, 0.2, 0.9, 0.74])
+    ax = fig.add_axes([0.06, 0.25, 0.9, 0.69])
     strip = fig.add_axes([0.06, 0.06, 0.9, 0.07])
     for x0, y0, x1, y1 in scene.get("walls", []):
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#424242", lw=0))
@@ -119,7 +119,7 @@ def draw(trace: dict, upto: int | None = None, record: dict | None = None):
     strip.set_xlabel("step (executive state)", fontsize=8)
     handles = [Rectangle((0, 0), 1, 1, color=STATE_COLORS[s]) for s in STATES]
     strip.legend(handles, STATES, ncol=7, fontsize=6, frameon=False, loc="upper center",
-                 bbox_to_anchor=(0.5, 2.0))
+                 bbox_to_anchor=(0.5, 1.75))
     return fig
 
 
