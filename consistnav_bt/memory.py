@@ -569,6 +569,9 @@ class CandidateMemory:
         """A small table for tick snapshots: the ``k`` rows of highest pi, a few fields each.
 
         Returns ``{"size": N, "columns": [...], "rows": [[...], ...]}`` with rounded floats.
+        The recorder calls it on most ticks: one argsort finds the rows, and their fields
+        are read with ``ndarray.item`` (Python scalars, no per-field array temporaries); the
+        tier is :func:`confidence_tier`'s comparison on that float.
         """
         cols = ["id", "x", "y", "c_hat", "s", "m_plus", "m_minus", "n", "iota_bar", "pi",
                 "tier", "f", "u"]
@@ -576,16 +579,17 @@ class CandidateMemory:
         if n == 0:
             return {"size": 0, "columns": cols, "rows": []}
         d = self._data
-        pi = d["pi"][:n]
-        top = np.argsort(-pi, kind="stable")[:k]
+        pi = d["pi"]
+        mu, c_hat, s, m_plus, m_minus, neg, iota, p, f, u = (
+            d["mu"].item, d["c_hat"].item, d["s"].item, d["m_plus"].item, d["m_minus"].item, d["n"].item,
+            d["iota_bar"].item, pi.item, d["f"].item, d["u"].item)
+        medium, high, names = TIER_MEDIUM_AT, TIER_HIGH_AT, TIER_NAMES
         rows = []
-        for i in top:
-            rows.append([int(i), round(float(d["mu"][i, 0]), 3), round(float(d["mu"][i, 1]), 3),
-                         round(float(d["c_hat"][i]), 3), round(float(d["s"][i]), 3),
-                         int(d["m_plus"][i]), int(d["m_minus"][i]), round(float(d["n"][i]), 3),
-                         round(float(d["iota_bar"][i]), 3), round(float(pi[i]), 3),
-                         TIER_NAMES[int(confidence_tier(d["c_hat"][i]))], int(d["f"][i]),
-                         int(d["u"][i])])
+        for i in np.argsort(-pi[:n], kind="stable")[:k].tolist():
+            c = c_hat(i)
+            rows.append([i, round(mu(i, 0), 3), round(mu(i, 1), 3), round(c, 3), round(s(i), 3),
+                         int(m_plus(i)), int(m_minus(i)), round(neg(i), 3), round(iota(i), 3),
+                         round(p(i), 3), names[(c >= medium) + (c >= high)], f(i), u(i)])
         return {"size": n, "columns": cols, "rows": rows}
 
     def __repr__(self) -> str:

@@ -754,3 +754,67 @@ def test_the_shipped_tree_records_every_change_with_few_wasted_summaries(tmp_pat
         assert current == table, tick.index
     keys = len(snap.ticks[0].changed)
     assert keys >= 25 and recorded / len(snap) < keys * 0.6  # most keys are not re-recorded
+
+
+# -- fast paths equal the generic rules -------------------------------------------------------
+def _reference_memory_snapshot(mem, k=5):
+    """CandidateMemory.snapshot() as it was written before its fast path: row by row, numpy scalars."""
+    from consistnav_bt.memory import TIER_NAMES, confidence_tier
+
+    cols = ["id", "x", "y", "c_hat", "s", "m_plus", "m_minus", "n", "iota_bar", "pi", "tier", "f", "u"]
+    n = len(mem)
+    if n == 0:
+        return {"size": 0, "columns": cols, "rows": []}
+    d = mem._data
+    pi = d["pi"][:n]
+    top = np.argsort(-pi, kind="stable")[:k]
+    rows = []
+    for i in top:
+        rows.append([int(i), round(float(d["mu"][i, 0]), 3), round(float(d["mu"][i, 1]), 3),
+                     round(float(d["c_hat"][i]), 3), round(float(d["s"][i]), 3),
+                     int(d["m_plus"][i]), int(d["m_minus"][i]), round(float(d["n"][i]), 3),
+                     round(float(d["iota_bar"][i]), 3), round(float(pi[i]), 3),
+                     TIER_NAMES[int(confidence_tier(d["c_hat"][i]))], int(d["f"][i]), int(d["u"][i])])
+    return {"size": n, "columns": cols, "rows": rows}
+
+
+def _strict(value):
+    """A value's JSON text with its Python types spelt out (1 vs 1.0 vs True, -0.0 vs 0.0)."""
+    return json.dumps(value, default=repr) + repr(value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), steps=st.integers(0, 12), k=st.integers(0, 12))
+def test_fast_memory_snapshot_equals_the_row_by_row_table(seed, steps, k):
+    from consistnav_bt.memory import CandidateMemory
+
+    rng = np.random.default_rng(seed)
+    mem = CandidateMemory(capacity=4)
+    for t in range(steps):
+        m = int(rng.integers(0, 9))
+        # positions on a coarse grid, so several candidates share scores (ties in pi)
+        pos = rng.integers(-4, 5, (m, 2)) * 1.5 + rng.choice([0.0, 0.0005, -0.0004], (m, 2))
+        mem.update(pos, rng.uniform(size=m) < 0.7, rng.choice([0.3, 0.6, 0.9], m), rng.uniform(0, 1, m), t)
+        if len(mem) and rng.uniform() < 0.3:
+            i = int(rng.integers(0, len(mem)))
+            mem.mark_failed(i, t)
+        if len(mem) and rng.uniform() < 0.3:
+            mem.penalize(int(rng.integers(0, len(mem))), float(rng.uniform()), t)
+        mem.observe_agent(rng.uniform(-6, 6, 2), t)
+        assert _strict(mem.snapshot(k)) == _strict(_reference_memory_snapshot(mem, k))
+    assert _strict(mem.snapshot()) == _strict(_reference_memory_snapshot(mem))
+
+
+def test_fast_memory_snapshot_equals_the_row_by_row_table_on_odd_values():
+    from consistnav_bt.memory import CandidateMemory
+
+    mem = CandidateMemory()
+    mem.update(np.arange(20.0).reshape(10, 2), np.ones(10, bool), np.full(10, 0.6), np.zeros(10), 0)
+    d, n = mem._data, len(mem)
+    d["pi"][:n] = [0.5, 0.5, -0.0, 0.0, np.inf, -np.inf, 0.5, 1e-4, -0.0004, 0.5]  # ties, signed zeros, infinities
+    d["mu"][:n, 0] = [np.nan, 1e16, -1e-9, 2.0005, 2.0015, 0.0, -0.0, 3.14159, 1e300, 7.0]
+    d["c_hat"][:n] = [0.0, 0.39999, 0.4, 0.69999, 0.7, 1.0, np.nan, 0.5, 0.9, 0.1]
+    d["m_plus"][:n] = [2.7, -1.5, 0.0, 3.0, 1e6, 5.0, 1.0, 0.999, 2.0, 4.0]
+    d["u"][:n] = [-1, 2 ** 40, 0, 5, 6, 7, 8, 9, 10, 11]
+    for k in (0, 1, 3, 5, 10, 20):
+        assert _strict(mem.snapshot(k)) == _strict(_reference_memory_snapshot(mem, k))
