@@ -818,3 +818,109 @@ def test_fast_memory_snapshot_equals_the_row_by_row_table_on_odd_values():
     d["u"][:n] = [-1, 2 ** 40, 0, 5, 6, 7, 8, 9, 10, 11]
     for k in (0, 1, 3, 5, 10, 20):
         assert _strict(mem.snapshot(k)) == _strict(_reference_memory_snapshot(mem, k))
+
+
+def _executive_state_objects():
+    """The small dataclasses the executive keeps on the blackboard, with varied field values."""
+    from consistnav_bt.executive import Pursuit
+    from consistnav_bt.perception.detection import Detection
+    from consistnav_bt.stability import RecoveryState, SpinBudget, StallTracker
+    from consistnav_bt.stack import Frontier
+
+    rec = RecoveryState()
+    rec.start(12, np.array([1.0, np.nan]), 3, float("inf"))
+    rec.finish("escaped", 20)
+    return [
+        SpinBudget(), SpinBudget(2, np.array([1.0, 2.0, 0.5]), 1), SpinBudget(0, np.array([np.inf, 0.0, -0.0]), 0),
+        StallTracker(), StallTracker(3, 4, 2.5, np.array([0.0, 1.0, 3.14]), 7, "APPROACH" * 40, 2),
+        RecoveryState(), rec, RecoveryState(subgoal=np.arange(40.0), requested="stall"),
+        Pursuit(), Pursuit(5, 2.0, 1.5, float("nan"), 3, 4, 9), Pursuit(np.int64(5), np.float64(2.0)),
+        Frontier(np.array([3.0, -1.0]), 20, 0.5, float("inf")), Frontier(np.zeros(0), 0),
+        Detection("chair", 0.9, (0, 1, 2, 3), 0.4, np.zeros((4, 5), bool), np.array([1.5, 2.5]), 3.0, 7),
+        Detection("x" * 250, float("-inf"), [0, 1, 2, 3], mask=None, position=None),
+        [Frontier(np.array([1.0, 2.0]), 3), Frontier(np.array([4.0, 5.0]), 6, 0.1, 2.0)] * 5,
+    ]
+
+
+@pytest.mark.parametrize("value", _executive_state_objects(), ids=lambda v: type(v).__name__)
+def test_fast_dataclass_summaries_of_the_executive_state_equal_the_generic_rule(value):
+    assert _strict(summarise(value)) == _strict(_generic_summarise(value))
+
+
+def test_a_dataclass_field_that_is_not_set_takes_the_generic_path():
+    @dataclasses.dataclass
+    class Lazy:
+        a: int = 1
+        b: float = dataclasses.field(init=False)
+
+    value = Lazy()
+    assert summarise(value) == {"$type": "Lazy", "a": 1, "b": None} == _generic_summarise(value)
+    value.b = 2.5
+    assert summarise(value) == {"$type": "Lazy", "a": 1, "b": 2.5}
+
+
+@dataclasses.dataclass
+class Holder:
+    a: object = None
+    b: object = None
+
+
+@settings(max_examples=300, deadline=None)
+@given(json_values, json_values)
+def test_equal_content_tokens_mean_equal_summaries(v, w):
+    from consistnav_bt.debug.summary import content_token
+
+    summarise(Holder())  # the class gets its field-name handler
+    for make in (lambda x: Holder(x, [x]), lambda x: {"k": x, "l": [x, {"m": x}]}):
+        x, y = make(v), make(w)
+        tx, ty = content_token(x), content_token(y)
+        if tx is not None and tx == ty:
+            assert summarise(x) == summarise(y)
+        copy = make(json.loads(json.dumps(v))) if tx is not None else None
+        if copy is not None and content_token(copy) is not None and _strict(v) == _strict(json.loads(json.dumps(v))):
+            assert content_token(copy) == tx or v != v  # the same content: the same token (NaN aside)
+
+
+def test_content_token_covers_plain_contents_only():
+    from consistnav_bt.debug.summary import TOKEN_ITEMS, content_token
+
+    summarise(Holder())
+    assert content_token(Holder(1, "a")) == content_token(Holder(1, "a")) is not None
+    assert content_token(Holder(1, "a")) != content_token(Holder(1, "b"))
+    assert content_token(Holder([1, 2], None)) != content_token(Holder({"1": 2}, None))  # list vs dict
+    assert content_token({"a": 1}) != content_token(Holder("a", 1))
+    for not_plain in (np.array([1.0]), np.float64(1.0), object(), Plain(), {1: 2}, list(range(TOKEN_ITEMS + 1))):
+        assert content_token(Holder(not_plain)) is None
+    assert content_token({"a": np.int64(1)}) is None and content_token([1, 2]) is None
+    assert content_token(SnapDataclass()) is None and content_token(Spec(1, 2.0)) is not None
+
+
+def test_a_mutated_dataclass_is_recorded_and_a_still_one_is_not_resummarised():
+    from consistnav_bt.executive import Pursuit
+    from consistnav_bt.stability import RecoveryState
+
+    tracker = ChangeTracker()
+    rec, pursuit, counters = RecoveryState(), Pursuit(), {"failovers": 0}
+    store = {"/guard/recovery": rec, "/exec/pursuit": pursuit, "/exec/counters": counters}
+    tracker.diff(store)
+    recorded = []
+    for t in range(1, 13):
+        if t == 3:
+            rec.start(t, None, 2, 4.5)
+        if t == 6:
+            rec.finish("escaped", t)  # appends a dict to rec.episodes
+        if t == 8:
+            rec.episodes[-1]["outcome"] = "edited"  # an item edited in place is seen too
+        if t % 4 == 0:
+            pursuit.rank_hold += 1
+        if t == 10:
+            counters["failovers"] += 1
+        before = tracker.summaries
+        changed, _ = tracker.diff(store)
+        for key, summary in changed.items():
+            assert summary == summarise(store[key])
+        recorded.append((t, sorted(changed)))
+        if not changed:
+            assert tracker.summaries == before  # nothing changed: no summary computed
+    assert recorded == [(t, sorted(k for k, ts in (("/guard/recovery", (3, 6, 8)), ("/exec/pursuit", (4, 8, 12)),
+                                                     ("/exec/counters", (10,))) if t in ts)) for t in range(1, 13)]

@@ -69,8 +69,8 @@ import py_trees
 
 from consistnav_bt import blackboard
 from consistnav_bt.debug import format as fmt
-from consistnav_bt.debug.summary import (SUMMARY_ONLY, ArrayCapture, capture_array, finish_captures,
-                                         fingerprint, instance_attr, summarise)
+from consistnav_bt.debug.summary import (SUMMARY_ONLY, ArrayCapture, capture_array, content_token,
+                                         finish_captures, fingerprint, instance_attr, summarise)
 
 
 class _TickVisitor(py_trees.visitors.VisitorBase):
@@ -146,8 +146,9 @@ class ChangeTracker:
         for key, value in store.items():
             old = prev.get(key)
             if old is None:
-                entry = (value, fingerprint(value, key), self.summary_of(value, key))
-                changed[key] = entry[2]
+                summary = self.summary_of(value, key)
+                entry = (value, _token(value, key), summary)
+                changed[key] = summary
                 now[key] = entry
                 continue
             kept += 1
@@ -177,6 +178,12 @@ class ChangeTracker:
             return old, False
         if type(value) is tuple and _all_scalars(value):
             return old, False
+        token = content_token(value)
+        if token is not None:  # a plain dict or dataclass: equal content, equal summary
+            if token == old[1]:
+                return old, False
+            summary = self.summary_of(value, key)
+            return (value, token, summary), summary != old[2]
         token = fingerprint(value, key)
         if token is not None:
             if token == old[1]:
@@ -209,9 +216,17 @@ class ChangeTracker:
                 return (value, token, summary), False  # a small array with the same values
             return (value, token, summary), True
         summary = self.summary_of(value, key)
+        if token is None:
+            token = content_token(value)  # for the next tick's same-object test
         if summary == old[2] and (_is_immutable(value) or not _is_opaque(value)):
             return (value, token, summary), False
         return (value, token, summary), True
+
+
+def _token(value: Any, key: str) -> Any:
+    """A new key's change token, taken after its summary (which made its type's handler)."""
+    token = content_token(value)
+    return token if token is not None else fingerprint(value, key)
 
 
 _IMMUTABLE = (str, int, float, bool, type(None), bytes, complex)

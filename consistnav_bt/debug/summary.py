@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import warnings
 import zlib
 from typing import Any
@@ -178,27 +179,148 @@ def _h_dict(value: dict, depth: int) -> Any:
 
 
 class _DataclassHandler:
-    """Summarises instances of one dataclass by its (cached) field names."""
+    """Summarises instances of one dataclass by its (cached) field names.
 
-    __slots__ = ("names", "type_name")
+    The executive keeps its state in small dataclasses (``SpinBudget``, ``StallTracker``,
+    ``RecoveryState``, ``Pursuit``, ``Frontier``, ``Detection``...) summarised on most
+    ticks, so each class gets a summariser function made once from its field names (as
+    :mod:`dataclasses` makes ``__init__``): it reads every field as a plain attribute and
+    keeps the commonest values inline (finite floats, ints, bools, None are themselves);
+    others go through :func:`_field_summary`. The result equals :func:`_summarise_generic`'s
+    (tested); a field that is not set (``init=False`` without a default) takes the slow path.
+    """
+
+    __slots__ = ("names", "type_name", "fast", "fields")
 
     def __init__(self, cls: type):
         self.names = tuple(f.name for f in dataclasses.fields(cls))
         self.type_name = cls.__name__
+        self.fast = _dataclass_summariser(self.type_name, self.names)
+        #: ``fields(value)``: the tuple of the instance's field values (see :func:`scalar_fields`).
+        if len(self.names) > 1:
+            self.fields = operator.attrgetter(*self.names)
+        elif self.names:
+            one = operator.attrgetter(self.names[0])
+            self.fields = lambda value: (one(value),)
+        else:
+            self.fields = lambda value: ()
 
     def __call__(self, value: Any, depth: int) -> Any:
         if depth >= MAX_DEPTH or "snapshot" in getattr(value, "__dict__", ()):
             return _summarise_generic(value, depth)
+        try:
+            return self.fast(value, depth + 1)
+        except AttributeError:
+            pass
         out: dict[str, Any] = {"$type": self.type_name}
-        d = depth + 1
         for name in self.names:
-            v = getattr(value, name, None)
-            t = type(v)
-            if t is int or t is bool or v is None or (t is float and v - v == 0.0):
-                out[name] = v  # inline, as in list_summary
-            else:
-                out[name] = _summarise(v, d)
+            out[name] = _summarise(getattr(value, name, None), depth + 1)
         return out
+
+
+def content_token(value: Any) -> Any:
+    """An immutable copy of a plain value's content, or None: the recorder's change test for
+    a dataclass or dict that is the same object as last tick (the executive mutates its
+    ``Pursuit``, ``RecoveryState``, counters... in place).
+
+    Covered: dicts and the dataclasses :func:`summarise` handles by field names (instances
+    without a ``snapshot`` attribute of their own), whose values are plain scalars (str,
+    int, float, bool, None) or lists, tuples and dicts of them, nested, at most
+    :data:`TOKEN_ITEMS` values in all. Equal tokens (``==``) mean equal summaries: a
+    summary is a function of this content, and compares as the content does (``==``: 1 and
+    1.0 are equal both ways; a NaN equals itself only as the same object, which can only
+    make the recorder compare the summaries). None for anything else (arrays, objects,
+    bigger contents), meaning "compare the summaries".
+    """
+    cls = type(value)
+    budget = [TOKEN_ITEMS]
+    if cls is dict:
+        frozen = _frozen(value, budget)
+        return None if frozen is _NOT_PLAIN else (dict, frozen)
+    handler = _HANDLERS.get(cls)
+    if type(handler) is not _DataclassHandler or "snapshot" in getattr(value, "__dict__", ()):
+        return None
+    try:
+        values = handler.fields(value)
+    except AttributeError:
+        return None
+    out = [cls]
+    for k, v in zip(handler.names, values):
+        t = type(v)
+        if not (t is int or t is float or t is str or t is bool or v is None):
+            v = _frozen(v, budget)
+            if v is _NOT_PLAIN:
+                return None
+        out.append(k)
+        out.append(v)
+    return tuple(out)
+
+
+#: At most this many values in a :func:`content_token` (beyond it, the summary is compared).
+TOKEN_ITEMS = 64
+_NOT_PLAIN = object()
+_DICT = object()  # marks a frozen dict, so it never equals a frozen list of the same items
+
+
+def _frozen(v: Any, budget: list) -> Any:
+    """An immutable copy of a list, tuple or dict of plain scalars (nested), or _NOT_PLAIN."""
+    t = type(v)
+    if t is list or t is tuple:
+        budget[0] -= len(v)
+        if budget[0] < 0:
+            return _NOT_PLAIN
+        out = []
+        for x in v:
+            tx = type(x)
+            if not (tx is int or tx is float or tx is str or tx is bool or x is None):
+                x = _frozen(x, budget)
+                if x is _NOT_PLAIN:
+                    return _NOT_PLAIN
+            out.append(x)
+        return tuple(out)
+    if t is dict:
+        budget[0] -= 2 * len(v)
+        if budget[0] < 0:
+            return _NOT_PLAIN
+        out = [_DICT]
+        for k, x in v.items():
+            tx = type(x)
+            if type(k) is not str or not (tx is int or tx is float or tx is str or tx is bool or x is None):
+                if type(k) is not str:
+                    return _NOT_PLAIN
+                x = _frozen(x, budget)
+                if x is _NOT_PLAIN:
+                    return _NOT_PLAIN
+            out.append(k)
+            out.append(x)
+        return tuple(out)
+    return _NOT_PLAIN
+
+
+def _field_summary(v: Any, depth: int) -> Any:
+    """A dataclass field's summary when it is not an int, bool, None or finite float."""
+    t = type(v)
+    if t is str:
+        return v if len(v) <= MAX_STR else v[:MAX_STR] + "..."
+    if t is np.ndarray and v.size <= SMALL_ARRAY:
+        return capture_array(v)  # finished for small arrays: the values (or the head)
+    return _summarise(v, depth)
+
+
+def _dataclass_summariser(type_name: str, names: tuple[str, ...]) -> Any:
+    """``f(value, depth) -> {"$type": type_name, name: summary, ...}`` for these field names."""
+    body = ["def summary(value, d):"]
+    for i, name in enumerate(names):
+        v = f"v{i}"
+        body.append(f"    {v} = value.{name}")
+        body.append(f"    t = type({v})")
+        body.append(f"    if not (t is int or t is bool or {v} is None or (t is float and {v} - {v} == 0.0)):")
+        body.append(f"        {v} = field(v{i}, d)")
+    items = "".join(f", {name!r}: v{i}" for i, name in enumerate(names))
+    body.append(f"    return {{'$type': type_name{items}}}")
+    namespace = {"field": _field_summary, "type_name": type_name}
+    exec("\n".join(body), namespace)  # noqa: S102 - names are dataclass field names (identifiers)
+    return namespace["summary"]
 
 
 def _handler_for(cls: type) -> Any:
@@ -261,12 +383,24 @@ def json_safe(value: Any, depth: int = 0) -> Any:
                 t = type(v)
                 if t is str or t is int or t is bool or v is None or (t is float and v - v == 0.0):
                     append(v)
+                elif t is list and depth + 1 < MAX_DEPTH + 2 and len(v) <= MAX_SAFE_ITEMS:
+                    append(_plain_row(v, depth + 1))  # a table's row, without a call per row
                 else:
                     append(json_safe(v, depth + 1))
             return out
         if cls is dict:
             return {(k if type(k) is str else str(k)): json_safe(v, depth + 1) for k, v in value.items()}
     return _json_safe_generic(value, depth)
+
+
+def _plain_row(row: list, depth: int) -> list:
+    """:func:`json_safe` of a list at ``depth`` (the caller checked its type, depth and length):
+    a copy when every item is a plain scalar, else item by item."""
+    for v in row:
+        t = type(v)
+        if not (t is str or t is int or t is bool or v is None or (t is float and v - v == 0.0)):
+            return [json_safe(x, depth + 1) for x in row]
+    return row.copy()
 
 
 def _json_safe_generic(value: Any, depth: int = 0) -> Any:
