@@ -173,7 +173,7 @@ def test_false_positive_rate_matches_setting():
     dets = [d for _ in range(3000) for d in det.detect(obs, CAM, "tv_monitor")]
     assert abs(len(dets) / 3000 - 0.1) < 0.02
     assert all(d.instance_id == -1 and d.category == "tv_monitor" for d in dets)
-    assert all(0.25 <= d.score <= 0.55 for d in dets)
+    assert all(0.25 <= d.score <= 0.70 for d in dets)  # the default fp_score_min..fp_score_max
 
 
 def test_score_falls_with_distance_and_occlusion():

@@ -36,10 +36,11 @@ ITM-like score
     target but noisy, and look-alikes score in between, so ITM helps but does not settle a
     confusion (the paper's tau_itm = 0.12 sits between ``itm_other`` and ``itm_lookalike``).
 
-The defaults are principled first guesses from typical detector behaviour, not tuned for
-any executive; DESIGN.md requires the trial engineer to calibrate them on the val suite
-(baseline SR 0.45-0.75, look-alike/false-positive stops >= 1/3 of its failures) and then
-freeze them. Every knob is settable from a suite's ``perception:`` mapping through
+The defaults are calibrated and frozen (see :class:`NoiseModel`): moved from first guesses
+towards real open-vocabulary detector behaviour, never tuned for an executive, until the
+non-executive baseline on the val suite met DESIGN.md's window (SR 0.45-0.75, look-alike /
+false-positive stops >= 1/3 of its failures); the record is in docs/results.md. Every
+knob is settable from a suite's ``perception:`` mapping through
 :meth:`NoiseModel.from_mapping`, which rejects unknown knobs and bad values in one line.
 """
 
@@ -111,53 +112,65 @@ _BOUNDS: dict[str, tuple[float | None, float | None]] = {
 class NoiseModel:
     """The knobs of the simulated detector (see the module docstring for the formulas).
 
-    Defaults and why (typical open-vocabulary detector behaviour, e.g. Grounding DINO /
-    YOLO-World as used by VLFM and ApexNav):
+    Defaults and why. They are *calibrated* (DESIGN.md, "Calibrate the default noise"; the
+    record is in docs/results.md): each knob was moved from its first guess towards what real
+    open-vocabulary stacks do (YOLO-World / Grounding DINO + BLIP-2 ITM in Habitat, as used
+    by VLFM and ApexNav), until the non-executive baseline (trees/ablation/non_executive.yaml)
+    on scenes/suites/val.yaml reached SR 0.64 with 92% of its failures stops on a look-alike
+    or a false positive (window: SR 0.45-0.75, >= 1/3). No executive param or tree was looked
+    at or changed while calibrating. First guesses in brackets.
 
-    - ``miss_rate`` 0.10: even a clear, near object is missed in about one frame in ten.
-    - ``near_range`` 1.5 m, ``far_range`` 5.0 m, ``far_miss`` 0.6: recall drops steeply
-      with distance (small apparent size); at the depth limit 60% of otherwise clear
-      detections are lost.
-    - ``min_area_frac`` 0.0015 (about 115 px at 320x240), ``full_area_frac`` 0.02: tiny
-      masks are never detected, recall saturates once 2% of the image is covered.
-    - ``occlusion_miss`` 0.7, ``truncation_miss`` 0.3: mostly hidden or border-cut objects
-      are often missed.
-    - ``confusion_rate`` 0.15 within a look-alike group: sofa/bed/armchair/bench,
-      tv_monitor/picture, plant/decor_plant are the classic open-vocabulary confusions.
-    - ``false_positive_rate`` 0.03 per frame, scores 0.25-0.55: sporadic hallucinations of
-      the prompted category, mostly below a high-confidence threshold.
-    - ``score_max`` 0.9, ``score_decay`` 0.12 per metre, ``score_noise`` 0.08: confidence
-      falls with distance and is noisy frame to frame.
-    - ITM 0.32 / 0.20 / 0.06 (target / look-alike / other) with noise 0.06: the true target
-      matches the prompt best, a look-alike is ambiguous, anything else scores low.
+    - ``miss_rate`` 0.15 [0.10]: even a clear, near object is missed in about one frame in
+      seven; at our 320x240 (a quarter of Habitat's pixels) near recall of a zero-shot
+      detector at a usable threshold is nearer 0.85 than 0.9.
+    - ``near_range`` 1.5 m, ``far_range`` 5.0 m, ``far_miss`` 0.85 [0.6]: recall falls
+      steeply with distance; at the depth limit 85% of otherwise clear detections are lost
+      (reports on VLFM/ApexNav put most detections of small targets within ~3 m).
+    - ``min_area_frac`` 0.003 [0.0015] (about 230 px at 320x240, a ~15x15 px box),
+      ``full_area_frac`` 0.04 [0.02]: Grounding DINO / YOLO-World recall of objects below
+      ~32x32 px at 640x480 is poor; recall saturates only once 4% of the image is covered.
+    - ``occlusion_miss`` 0.7, ``truncation_miss`` 0.4 [0.3]: mostly hidden or border-cut
+      objects are often missed (truncated views are a known weak spot of box detectors).
+    - ``confusion_rate`` 0.35 [0.15] within a look-alike group, ``confusion_score`` 1.0
+      [0.9]: sofa/bed/armchair/bench, tv_monitor/picture, plant/decor_plant are the classic
+      open-vocabulary confusions, common per frame and *as confident as* a correct label
+      (the detector has no notion that it is guessing).
+    - ``false_positive_rate`` 0.05 [0.03] per frame, scores 0.25-0.70 [0.25-0.55]: sporadic
+      hallucinations of the prompted category, a share of them confident enough to pass a
+      0.5 threshold (ApexNav reproducers lose about 30% of episodes to false positives).
+    - ``score_max`` 0.9, ``score_decay`` 0.12 per metre, ``score_noise`` 0.10 [0.08]:
+      confidence falls with distance and jitters frame to frame.
+    - ITM 0.32 / 0.24 [0.20] / 0.06 (target / look-alike / other) with noise 0.07 [0.06]:
+      the true target matches the prompt best, but BLIP-2 ITM separates a look-alike only
+      weakly (about one noise standard deviation); anything else scores low.
 
     ``confusions`` overrides rows of the confusion matrix: ``{true: {label: p, ...}}``; a
     row's probabilities must sum to at most 1 (the rest keeps the true label).
     """
 
-    miss_rate: float = 0.10
+    miss_rate: float = 0.15
     near_range: float = 1.5
     far_range: float = 5.0
-    far_miss: float = 0.6
-    min_area_frac: float = 0.0015
-    full_area_frac: float = 0.02
+    far_miss: float = 0.85
+    min_area_frac: float = 0.003
+    full_area_frac: float = 0.04
     occlusion_miss: float = 0.7
-    truncation_miss: float = 0.3
-    confusion_rate: float = 0.15
-    confusion_score: float = 0.9
+    truncation_miss: float = 0.4
+    confusion_rate: float = 0.35
+    confusion_score: float = 1.0
     confusions: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
-    false_positive_rate: float = 0.03
+    false_positive_rate: float = 0.05
     fp_score_min: float = 0.25
-    fp_score_max: float = 0.55
+    fp_score_max: float = 0.70
     score_max: float = 0.9
     score_decay: float = 0.12
-    score_noise: float = 0.08
+    score_noise: float = 0.10
     occlusion_score: float = 0.5
     truncation_score: float = 0.8
     itm_target: float = 0.32
-    itm_lookalike: float = 0.20
+    itm_lookalike: float = 0.24
     itm_other: float = 0.06
-    itm_noise: float = 0.06
+    itm_noise: float = 0.07
     frame_itm_background: float = 0.05
 
     def __post_init__(self):
