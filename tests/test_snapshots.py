@@ -924,3 +924,67 @@ def test_a_mutated_dataclass_is_recorded_and_a_still_one_is_not_resummarised():
             assert tracker.summaries == before  # nothing changed: no summary computed
     assert recorded == [(t, sorted(k for k, ts in (("/guard/recovery", (3, 6, 8)), ("/exec/pursuit", (4, 8, 12)),
                                                      ("/exec/counters", (10,))) if t in ts)) for t in range(1, 13)]
+
+
+class _ReferenceTracker(ChangeTracker):
+    """The change test as written before its inline paths: every key through _same_object /
+    _new_object (equal scalars of the same type excepted, as then)."""
+
+    def diff(self, store):
+        now, changed = {}, {}
+        for key, value in store.items():
+            old = self._prev.get(key)
+            if old is None:
+                entry = (value, fingerprint(value, key), self.summary_of(value, key))
+                changed[key] = entry[2]
+                now[key] = entry
+                continue
+            if old[0] is value:
+                entry, is_change = self._same_object(key, value, old)
+            elif type(value) in (str, int, float, bool, type(None)) and type(old[0]) is type(value) and (
+                    value == old[0] or (value != value and old[0] != old[0])):
+                now[key] = (value, None, old[2])
+                continue
+            else:
+                entry, is_change = self._new_object(key, value, old)
+            now[key] = entry
+            if is_change:
+                changed[key] = entry[2]
+        self._prev = now
+        return changed, sorted(k for k in self._prev if k not in store)
+
+
+class _Opaque:
+    def __init__(self):
+        self.x = 1
+
+
+_scalar_or_object = st.one_of(
+    st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(["a", "b", "x" * 201, "x" * 202]), st.sampled_from(["opaque", "revision", "snapshot", "same"]))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["/a", "/b"]), _scalar_or_object), min_size=1, max_size=30))
+def test_inline_scalar_and_opaque_paths_record_what_the_general_rules_record(writes):
+    fast, reference = ChangeTracker(), _ReferenceTracker()
+    objects = {"/a": _Opaque(), "/b": _Opaque()}
+    store = {"/a": 0, "/b": 0}
+    assert fast.diff(store) == reference.diff(store)
+    for key, value in writes:
+        if value in ("opaque", "revision", "snapshot", "same"):
+            obj = objects[key]
+            if value == "revision":
+                obj.revision = getattr(obj, "revision", 0) + 1  # now compared by its revision
+            elif value == "snapshot":
+                obj.snapshot = lambda obj=obj: {"x": obj.x}
+                obj.x += 1
+            elif value == "opaque":
+                obj.x += 1  # an opaque object edited: not seen (identity only), either way
+            value = obj
+        elif isinstance(value, str) and value.startswith("x"):
+            value = "".join(value)  # a new, equal or longer string object
+        store[key] = value
+        got, want = fast.diff(store), reference.diff(store)
+        assert _strict(got) == _strict(want)
+    assert fast.summaries == reference.summaries

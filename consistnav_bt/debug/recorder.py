@@ -69,8 +69,9 @@ import py_trees
 
 from consistnav_bt import blackboard
 from consistnav_bt.debug import format as fmt
-from consistnav_bt.debug.summary import (SUMMARY_ONLY, ArrayCapture, capture_array, content_token,
-                                         finish_captures, fingerprint, instance_attr, summarise)
+from consistnav_bt.debug.summary import (MAX_STR, SUMMARY_ONLY, ArrayCapture, _plain_attrs, capture_array,
+                                         content_token, finish_captures, fingerprint, instance_attr, json_float,
+                                         summarise)
 
 
 class _TickVisitor(py_trees.visitors.VisitorBase):
@@ -143,6 +144,7 @@ class ChangeTracker:
         kept = 0
         immutable = _IMMUTABLE_TYPES
         scalars = _SCALAR_TYPES
+        opaque = _OPAQUE_BY_TYPE
         for key, value in store.items():
             old = prev.get(key)
             if old is None:
@@ -158,11 +160,28 @@ class ChangeTracker:
                 if cls in immutable:  # the commonest case: the same str, int, None...
                     now[key] = old
                     continue
+                plain = opaque.get(cls)
+                if plain is None:
+                    plain = _opaque_by_type(cls)
+                if plain:  # an object only named by type, as _is_opaque finds, without the calls
+                    d = getattr(value, "__dict__", None)
+                    if d is None or not ("snapshot" in d or "snapshot_revision" in d or "revision" in d):
+                        now[key] = old
+                        continue
                 entry, is_change = self._same_object(key, value, old)
-            elif cls in scalars and type(old_value) is cls and (
-                    value == old_value or (value != value and old_value != old_value)):
-                now[key] = (value, None, old[2])  # an equal scalar (NaN equals NaN here)
-                continue
+            elif cls in scalars:
+                if type(old_value) is cls and (value == old_value or (value != value and old_value != old_value)):
+                    now[key] = (value, None, old[2])  # an equal scalar (NaN equals NaN here)
+                    continue
+                # another scalar: its summary inline (as summarise's handlers make it), compared
+                self.summaries += 1
+                if cls is float:
+                    summary = value if value - value == 0.0 else json_float(value)
+                elif cls is str:
+                    summary = value if len(value) <= MAX_STR else value[:MAX_STR] + "..."
+                else:
+                    summary = value
+                entry, is_change = (value, None, summary), summary != old[2]
             else:
                 entry, is_change = self._new_object(key, value, old)
             now[key] = entry
@@ -245,7 +264,10 @@ def _all_scalars(items: tuple) -> bool:
 
 
 def _is_immutable(value: Any) -> bool:
-    cls = type(value)
+    return _is_immutable_type(type(value))
+
+
+def _is_immutable_type(cls: type) -> bool:
     known = _IMMUTABLE_BY_TYPE.get(cls)
     if known is None:
         if cls in _IMMUTABLE_TYPES or issubclass(cls, _IMMUTABLE):
@@ -260,17 +282,34 @@ def _is_immutable(value: Any) -> bool:
 
 def _is_opaque(value: Any) -> bool:
     """An object the summary can only name by type: compare it by identity alone."""
-    cls = type(value)
+    if _is_structured_type(type(value)):
+        return False
+    if instance_attr(value, "snapshot_revision") is not None or instance_attr(value, "revision") is not None:
+        return False
+    return not callable(instance_attr(value, "snapshot"))
+
+
+def _opaque_by_type(cls: type) -> bool:
+    """Whether instances of ``cls`` are opaque (see :func:`_is_opaque`) unless their own
+    ``__dict__`` holds one of the protocol attributes: mutable, not a list, tuple, dict,
+    array or dataclass, and its class defines none of the attributes (cached per class)."""
+    known = (not _is_immutable_type(cls) and not _is_structured_type(cls) and _plain_attrs(cls))
+    if len(_OPAQUE_BY_TYPE) < 4096:
+        _OPAQUE_BY_TYPE[cls] = known
+    return known
+
+
+_OPAQUE_BY_TYPE: dict[type, bool] = {}
+
+
+def _is_structured_type(cls: type) -> bool:
+    """A list, tuple, dict, array or dataclass: summarised by content, never opaque."""
     structured = _STRUCTURED_BY_TYPE.get(cls)
     if structured is None:
         structured = issubclass(cls, (list, tuple, dict, np.ndarray)) or hasattr(cls, "__dataclass_fields__")
         if len(_STRUCTURED_BY_TYPE) < 4096:
             _STRUCTURED_BY_TYPE[cls] = structured
-    if structured:
-        return False
-    if instance_attr(value, "snapshot_revision") is not None or instance_attr(value, "revision") is not None:
-        return False
-    return not callable(instance_attr(value, "snapshot"))
+    return structured
 
 
 def _has_snapshot(value: Any) -> bool:
