@@ -304,6 +304,15 @@ def _field_summary(v: Any, depth: int) -> Any:
         return v if len(v) <= MAX_STR else v[:MAX_STR] + "..."
     if t is np.ndarray and v.size <= SMALL_ARRAY:
         return capture_array(v)  # finished for small arrays: the values (or the head)
+    if (t is tuple or t is list) and len(v) <= MAX_ITEMS and depth < MAX_DEPTH:
+        out = []
+        for x in v:  # a short list of plain numbers (a box, a cell) as list_summary makes it
+            tx = type(x)
+            if tx is int or tx is bool or x is None or (tx is float and x - x == 0.0):
+                out.append(x)
+            else:
+                return _summarise(v, depth)
+        return out
     return _summarise(v, depth)
 
 
