@@ -34,8 +34,11 @@ Change detection is cheap by design
     (of a strided sample above :data:`~consistnav_bt.debug.summary.EXACT_FINGERPRINT_BYTES`);
     an object with an integer ``snapshot_revision`` counter (the candidate memory) is
     unchanged while the counter is, and ``snapshot()`` is only called when it moved; an
-    object with a hashable ``revision`` attribute is compared by that attribute; lists,
-    dicts and objects with ``snapshot()`` by their summary; other objects only by identity.
+    object with a hashable ``revision`` attribute is compared by that attribute; a dict or
+    dataclass of plain content (scalars, and lists, tuples, dicts of them) by an immutable
+    copy of it (:func:`~consistnav_bt.debug.summary.content_token`), its summary computed
+    only when the copy differs; lists, other dicts and dataclasses and objects with
+    ``snapshot()`` by their summary; other objects only by identity.
     ``/obs/rgb``, ``/obs/depth``, ``/obs/seg`` are never compared: a new frame object is a
     change. The first tick's ``changed`` holds every key (the baseline).
 
