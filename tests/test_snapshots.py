@@ -827,10 +827,16 @@ def _executive_state_objects():
     from consistnav_bt.stability import RecoveryState, SpinBudget, StallTracker
     from consistnav_bt.stack import Frontier
 
+    from consistnav_bt.memory import CandidateMemory
+
     rec = RecoveryState()
     rec.start(12, np.array([1.0, np.nan]), 3, float("inf"))
     rec.finish("escaped", 20)
+    mem = CandidateMemory()
+    mem.update(np.arange(14.0).reshape(7, 2), np.ones(7, bool), np.full(7, 0.6), np.zeros(7), 0)
+    mem._data["mu"][2, 0] = np.nan  # a non-finite value in the table: "NaN" in the summary
     return [
+        mem, CandidateMemory(),
         SpinBudget(), SpinBudget(2, np.array([1.0, 2.0, 0.5]), 1), SpinBudget(0, np.array([np.inf, 0.0, -0.0]), 0),
         StallTracker(), StallTracker(3, 4, 2.5, np.array([0.0, 1.0, 3.14]), 7, "APPROACH" * 40, 2),
         RecoveryState(), rec, RecoveryState(subgoal=np.arange(40.0), requested="stall"),

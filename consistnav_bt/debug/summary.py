@@ -358,6 +358,9 @@ def _handler_for(cls: type) -> Any:
     elif (not dataclasses.is_dataclass(cls) and _plain_attrs(cls)
           and not issubclass(cls, (*_SCALARS, float, list, tuple, dict, np.ndarray, np.generic))):
         handler = _OpaqueHandler(cls)
+    elif (callable(getattr(cls, "snapshot", None))
+          and not issubclass(cls, (type, *_SCALARS, float, np.ndarray, np.generic))):
+        handler = _SnapshotHandler(cls)
     else:
         handler = _summarise_generic
     if len(_HANDLERS) < 4096:  # classes made on the fly must not grow the table forever
@@ -679,3 +682,24 @@ class _OpaqueHandler:
         if d is not None and "snapshot" in d:
             return _summarise_generic(value, depth)
         return {"$type": self.type_name}
+
+
+class _SnapshotHandler:
+    """Summarises instances of a class with a ``snapshot()`` method (the candidate memory):
+    :func:`_summarise_generic`'s rule for them, without its chain of ``isinstance`` tests."""
+
+    __slots__ = ("type_name",)
+
+    def __init__(self, cls: type):
+        self.type_name = cls.__name__
+
+    def __call__(self, value: Any, depth: int) -> Any:
+        if depth >= MAX_DEPTH:
+            return {"$type": self.type_name}
+        snap = getattr(value, "snapshot", None)
+        if not callable(snap):  # an instance attribute hides the method
+            return _summarise_generic(value, depth)
+        try:
+            return {"$type": self.type_name, "snapshot": json_safe(snap())}
+        except Exception as exc:  # noqa: BLE001 - a broken snapshot() must not stop an episode
+            return {"$type": self.type_name, "error": f"snapshot() raised {type(exc).__name__}: {exc}"[:MAX_STR]}
