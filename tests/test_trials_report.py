@@ -61,6 +61,12 @@ def test_compare_runs_with_sr_per_category(ablation_runs, tmp_path):
     cats = data["runs"][0]["per_category"]
     assert sum(c["episodes"] for c in cats.values()) == 12
     assert out["dir"] == tmp_path / "rep"
+    assert "## How the failures ended" in md and "## Paired against non_executive" in md
+    mix = data["runs"][0]["stop_mix"]
+    assert mix["failures"] == sum(mix["kinds"].values())
+    (pair,) = data["paired"]
+    assert pair["a"] == "non_executive" and pair["b"] == "consistnav"
+    assert pair["both"] + pair["only_a"] + pair["only_b"] + pair["neither"] == pair["episodes"]
 
 
 def make_trace(out_dir, episode_id="ep-e00", steps=30):

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from consistnav_bt.trials import analysis
 from consistnav_bt.trials.causes import CAUSES, LABELS
 from consistnav_bt.trials.metrics import per_category, summarize
 from consistnav_bt.trials.store import load_run, write_json_atomic
@@ -175,6 +176,45 @@ def cause_chart(runs: list[tuple[str, dict]], path: str | Path, title: str | Non
     return path
 
 
+def _num(x: float | None, fmt: str) -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def analysis_markdown(runs: list[Run]) -> str:
+    """Where each run's failures stopped, then every later run paired against the first."""
+    lines = ["## How the failures ended (calibration check: wrong stops >= 1/3 of a baseline's failures)",
+             "", "| Run | Failures | " + " | ".join(STOP_KIND_LABELS[k] for k in analysis.STOP_KINDS)
+             + " | Wrong stops / failures |", "|" + "---|" * (3 + len(analysis.STOP_KINDS))]
+    for r in runs:
+        m = analysis.stop_mix(r.records)
+        share = "-" if m["wrong_stop_share"] is None else f"{m['wrong_stops']} ({m['wrong_stop_share']:.0%})"
+        lines.append(f"| {r.label} | {m['failures']} | "
+                     + " | ".join(str(m["kinds"][k]) for k in analysis.STOP_KINDS) + f" | {share} |")
+    if len(runs) > 1:
+        ref = runs[0]
+        lines += ["", f"## Paired against {ref.label} (same episodes)", "",
+                  "| A vs B | Episodes | Both succeed | Only A | Only B | Exact McNemar p | "
+                  "Median steps, both succeed (A / B) | Mean SPL, both succeed (A / B) | "
+                  "Wrong stops (A / B) | No stop (A / B) |", "|" + "---|" * 10]
+        for r in runs[1:]:
+            p = analysis.paired(ref.records, r.records)
+            lines.append(
+                f"| {ref.label} vs {r.label} | {p['episodes']} | {p['both']} | {p['only_a']} | "
+                f"{p['only_b']} | {p['p']:.3f} | {_num(p['median_steps'][0], 'g')} / "
+                f"{_num(p['median_steps'][1], 'g')} | {_num(p['mean_spl'][0], '.3f')} / "
+                f"{_num(p['mean_spl'][1], '.3f')} | {p['wrong_stops'][0]} / {p['wrong_stops'][1]} | "
+                f"{p['no_stop'][0]} / {p['no_stop'][1]} |")
+    return "\n".join(lines) + "\n"
+
+
+#: Column titles of :data:`consistnav_bt.trials.analysis.STOP_KINDS`.
+STOP_KIND_LABELS: dict[str, str] = {
+    "stop_lookalike": "Stop on a look-alike", "stop_other_object": "Stop on another object",
+    "stop_empty": "Stop in empty space", "stop_short_of_target": "Stop short of the target",
+    "give_up": "Gave up (no frontier)", "no_stop": "No stop (budget)",
+}
+
+
 def write_report(dirs: list[str | Path], out: str | Path) -> dict:
     """``report.md``, ``report.json`` and ``failure_causes.png`` for run folders, in ``out``."""
     runs = [load(d) for d in dirs]
@@ -184,11 +224,14 @@ def write_report(dirs: list[str | Path], out: str | Path) -> dict:
             r.label = f"{r.label} ({r.path.name})"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    md = "# Trial report\n\n" + comparison_markdown(runs) + \
+    md = "# Trial report\n\n" + comparison_markdown(runs) + "\n" + analysis_markdown(runs) + \
         "\n![failure causes](failure_causes.png)\n"
     (out / "report.md").write_text(md, encoding="utf-8")
     data = {"runs": [{"label": r.label, "path": str(r.path), "summary": r.summary,
-                      "per_category": per_category(r.records)} for r in runs]}
+                      "per_category": per_category(r.records),
+                      "stop_mix": analysis.stop_mix(r.records)} for r in runs],
+            "paired": [{"a": runs[0].label, "b": r.label, **analysis.paired(runs[0].records, r.records)}
+                       for r in runs[1:]]}
     write_json_atomic(out / "report.json", data)
     cause_chart([(r.label, r.summary) for r in runs], out / "failure_causes.png")
     return {"markdown": md, "json": data, "dir": out}
