@@ -32,7 +32,7 @@ from consistnav_bt.behaviour import Leaf, Param
 from consistnav_bt.executive import Pursuit
 from consistnav_bt.memory import CandidateMemory, PCMConfig, observations
 from consistnav_bt.sim.types import STOP
-from consistnav_bt.stability import docking_point, escape_subgoal
+from consistnav_bt.stability import docking_point, escape_subgoal, turn_toward
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 
@@ -725,6 +725,52 @@ class HoldPosition(Leaf):
     def update(self) -> Status:
         self.write("/plan/subgoal", np.asarray(self.read("/obs/pose")[:2], dtype=float))
         self.write("/plan/subgoal_kind", "none")
+        return OK
+
+
+class FaceCandidateAtDock(_ExecutiveLeaf):
+    """At the docking point in VERIFY (and FINAL_APPROACH): hold position and face i*.
+
+    VERIFY is close-range verification (Sec. 3.4): once the agent is at i*'s docking point
+    the evidence of eq. (verified_gate) - hits h_t, kappa_t, m+, ITM - has to come from the
+    detector looking *at the candidate*. Driving on to the docking point itself does not
+    help there: with 0.25 m steps the planner overshoots a point closer than a step, turns a
+    half circle back (with the candidate out of view) and overshoots again, until the
+    verify budget runs out. So, after PlanAction (like StopOnSuccess), when the state is
+    VERIFY or FINAL_APPROACH and the planner distance ``d_now`` to i*'s docking point is at
+    most ``r_hold``, the proposal is replaced by the turn towards i*'s centre mu (LEFT if mu
+    is to the left of the heading, else RIGHT): the agent turns to face the candidate and
+    then keeps its heading within one turn (30 degrees) of mu, alternating sides, so mu
+    stays in the 79-degree field of view while the window fills, and its position - hence
+    d_best <= r_stop and the Docked check of FINAL_APPROACH - does not change. It writes
+    ``/plan/subgoal_kind = "face"``, which tells AntiSpin these turns are looking at the
+    candidate, not spinning. Farther than ``r_hold`` (or in any other state) it changes
+    nothing. Always SUCCESS.
+
+    Usage in YAML::
+
+        - PlanAction
+        - FaceCandidateAtDock: {r_hold: 0.28}
+        - StopOnSuccess
+        - subtree: guards
+    """
+
+    PARAMS = {"r_hold": Param(float, 0.28, "within this planner distance of the docking point (m) VERIFY and FINAL_APPROACH hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0))}
+    READS = ("/exec/state", "/exec/active", "/exec/pursuit", "/memory/pcm", "/obs/pose")
+    WRITES = ("/plan/proposed_action", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        if self.read("/exec/state") not in (states.VERIFY, states.FINAL_APPROACH):
+            return OK
+        mem, i = self.memory(), self.read("/exec/active")
+        pursuit = self.pursuit()
+        if (mem is None or not 0 <= i < len(mem) or pursuit.candidate != i
+                or not pursuit.d_now <= self.p.r_hold):
+            return OK
+        action = turn_toward(self.read("/obs/pose"), mem.mu[i])
+        self.write("/plan/proposed_action", action)
+        self.write("/plan/subgoal_kind", "face")
+        self.feedback_message = f"at the docking point (d_now {pursuit.d_now:.2f} m): {action} to face candidate {i}"
         return OK
 
 

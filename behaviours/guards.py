@@ -66,7 +66,10 @@ class AntiSpin(Leaf):
     the heading (the turn towards it is kept: nothing ahead can be entered). Before step
     ``start_step`` the budget is tracked but not enforced. (The initial 360-degree scan of
     ``trees/subtrees/initial_scan.yaml`` proposes its turns in a selector branch that skips
-    PlanAction and the guards, so it needs no exemption.)
+    PlanAction and the guards, so it needs no exemption.) Nor are the turns of
+    FaceCandidateAtDock (``/plan/subgoal_kind == "face"``: at the docking point in VERIFY or
+    FINAL_APPROACH the agent turns to keep the candidate in view, which is looking at it,
+    not spinning); the budget is still counted through them.
 
     Usage in YAML::
 
@@ -80,7 +83,7 @@ class AntiSpin(Leaf):
         "start_step": Param(int, 0, "the guard enforces the budget from this step on", range=(0, 100000)),
     }
     READS = ("/obs/pose", "/obs/step", "/map/nav", "/episode/stack", "/plan/proposed_action",
-             "/guard/spin", "/guard/events")
+             "/plan/subgoal_kind", "/guard/spin", "/guard/events")
     WRITES = ("/guard/spin", "/plan/proposed_action", "/plan/subgoal", "/guard/events")
 
     def update(self) -> Status:
@@ -95,6 +98,9 @@ class AntiSpin(Leaf):
             return OK
         action = self.read("/plan/proposed_action")
         if not suppress_turn(b, action, self.p.b_spin):
+            return OK
+        if self.read_or("/plan/subgoal_kind", None) == "face":
+            self.feedback_message = f"b_spin {b}: {action} kept (facing the candidate at the docking point)"
             return OK
         new_action, goal = translation_escape(pose, _nav(self), self.p.margin)
         if new_action == FORWARD:

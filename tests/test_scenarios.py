@@ -76,7 +76,14 @@ def lookalike_script():
 
 
 def test_lookalike_fails_verification_goes_to_failover_and_switches(trees):
-    r = Harness(lookalike_script()).run(trees["full"])
+    frozen = {}                                           # step -> the look-alike's flag f
+
+    def on_tick(step, store):
+        mem = store.get("/memory/pcm")
+        if mem is not None and len(mem):
+            frozen[step] = int(mem.f[0])
+
+    r = Harness(lookalike_script()).run(trees["full"], on_tick=on_tick)
     p = path(r)
     i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
     assert p[i][0] == "VERIFY" and p[i][2] in ("refuted", "verify_timeout")
@@ -84,7 +91,10 @@ def test_lookalike_fails_verification_goes_to_failover_and_switches(trees):
     assert r.final_state == "SUCCESS"
     mem = blackboard.storage()["/memory/pcm"]
     active = blackboard.storage()["/exec/active"]
-    assert mem.f[0] == 1 and mem.n[0] > 0                 # the look-alike is frozen
+    assert mem.fail_count[0] >= 1 and mem.n[0] > 0        # the look-alike failed ...
+    failed_at = r.transitions[i]["step"]
+    assert all(frozen[t] == 1 for t in frozen if failed_at <= t < mem.u[0])  # ... frozen till u
+    assert mem.f[0] == 1 or r.steps >= mem.u[0]           # (after u it may recover, eq. memory)
     assert abs(mem.mu[active][0] + 3.0) < 0.5             # the agent docked at the true sofa
 
 

@@ -113,6 +113,7 @@ root:
                                     - CandidateSubgoal: {kind: approach}
                                     - RecoverySubgoal
                   - PlanAction
+                  - FaceCandidateAtDock: {r_hold: $r_stop}   # VERIFY at the docking point: hold, face the candidate
                   - StopOnSuccess
                   - subtree:
                       ref: guards

@@ -61,5 +61,6 @@ root:
                                     - CandidateSubgoal: {kind: approach}
                                     - RecoverySubgoal
                   - PlanAction
+                  - FaceCandidateAtDock: {r_hold: $r_stop}   # VERIFY at the docking point: hold, face the candidate
                   - StopOnSuccess
       - EmitAction

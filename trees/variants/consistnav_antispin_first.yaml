@@ -40,6 +40,7 @@ root:
                                     - CandidateSubgoal: {kind: approach}
                                     - RecoverySubgoal
                   - PlanAction
+                  - FaceCandidateAtDock                    # VERIFY at the docking point: hold, face the candidate
                   - StopOnSuccess
                   - subtree: guards
       - EmitAction
