@@ -5,6 +5,7 @@ transitions it took (``/exec/transitions``), the actions it emitted, the guards'
 """
 
 import itertools
+import math
 
 import pytest
 
@@ -184,3 +185,50 @@ def test_baseline_is_fooled_by_a_lookalike_the_executive_rejects(trees):
     assert r.stopped                                        # stops at it
     r = Harness(script).run(trees["full"])
     assert not r.stopped                                    # ITM never agrees: the gate holds
+
+
+def dock_and_face_script(seed):
+    # a chair seen only inside the field of view, and not every frame: the verification
+    # window fills only while the agent looks at it
+    return Script(target="chair", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)],
+                  objects=[ScriptedObject((3.0, 1.5), "chair", p_detect=0.5, score=0.6,
+                                          itm=0.3, fov_only=True)])
+
+
+@pytest.mark.parametrize("seed", [2, 4, 6])
+def test_verify_at_the_docking_point_holds_position_and_faces_the_candidate(trees, seed):
+    """VERIFY at the docking point: the agent stays where it docked (no 0.25 m shuttle with a
+    half turn each way), turns to face mu within a half turn and keeps it within one turn
+    (30 deg) of its heading, and the gate, the docking check and STOP follow."""
+    ticks = []                                           # (state, d_now, pose, mu) per tick
+
+    def on_tick(step, store):
+        mem, i, p = store.get("/memory/pcm"), store.get("/exec/active", -1), store.get("/exec/pursuit")
+        mu = mem.mu[i].copy() if mem is not None and 0 <= i < len(mem) else None
+        d = p.d_now if p is not None and p.candidate == i else math.inf
+        ticks.append((store["/exec/state"], d, store["/obs/pose"].copy(), mu))
+
+    for name in ("full", "pcm_fsec"):
+        ticks.clear()
+        r = Harness(dock_and_face_script(seed)).run(trees[name], on_tick=on_tick)
+        assert r.final_state == "SUCCESS", name
+        assert [t[1:] for t in path(r)][-3:] == [("VERIFY", "verify_radius"), ("FINAL_APPROACH", "verified"),
+                                                 ("SUCCESS", "docked")], name
+        v0 = next(k for k, t in enumerate(ticks) if t[0] == "VERIFY")
+        k0 = next(k for k in range(v0, len(ticks)) if ticks[k][1] <= 0.28)   # at the docking point
+        assert sum(t[0] == "VERIFY" for t in ticks[k0:]) >= 3, name   # ... with evidence still to gather
+        hold = [k for k in range(k0, len(ticks)) if ticks[k][0] in ("VERIFY", "FINAL_APPROACH", "SUCCESS")]
+        here = ticks[k0][2]
+        for k in hold:                                   # no shuttling: it stays where it docked
+            assert math.hypot(*(ticks[k][2][:2] - here[:2])) <= 0.05, (name, k)
+        assert max_turn_run(r.actions[k0:], start=0) <= 6, name   # no half circles
+        errs = [abs(math.degrees(_heading_error(ticks[k][2], ticks[k][3]))) for k in hold]
+        first = next(j for j, e in enumerate(errs) if e <= 30.0)
+        assert first <= 6, name                          # turns to face mu (<= a half turn) ...
+        assert all(e <= 30.0 + 1e-6 for e in errs[first:]), name   # ... and keeps it in view
+        assert r.actions[-1] == "STOP"
+
+
+def _heading_error(pose, xy):
+    a = math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - pose[2]
+    return (a + math.pi) % (2 * math.pi) - math.pi
