@@ -25,19 +25,12 @@ from collections import Counter
 import numpy as np
 
 from consistnav_bt import blackboard
-from consistnav_bt.harness import Harness, Script, ScriptedObject
+from consistnav_bt.harness import Harness, crowded_script
 from consistnav_bt.tree import compile_file
 
 
 def harness(seed: int = 0) -> Harness:
-    rng = np.random.default_rng(seed)
-    objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
-                           steps=(0, 1)) for _ in range(200)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.1,
-                            p_detect=0.2, detect_range=80) for _ in range(10)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
-             for _ in range(10)]
-    return Harness(Script(target="chair", objects=objs, frontiers=[(30.0, 0.0), (-30.0, 0.0)], seed=1))
+    return Harness(crowded_script(200, seed))
 
 
 def run(path: str, steps: int) -> dict:

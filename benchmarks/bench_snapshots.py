@@ -326,23 +326,10 @@ def measure(ticks: int = 2000, block: int = 50, path: str | os.PathLike | None =
 
 
 def crowded_script(seed: int = 0, n: int = N_CANDIDATES):
-    """A harness script whose memory holds about ``n`` candidates for the whole episode.
+    """The harness script of the tick benchmarks (:func:`consistnav_bt.harness.crowded_script`)."""
+    from consistnav_bt.harness import crowded_script as script
 
-    ``n`` chair-like objects seen once at step 0 (each founds a candidate), 10 weak
-    flickering look-alikes and 10 non-target objects detected all episode long (the memory
-    keeps changing), two far frontiers: the agent pursues, verifies and fails over candidates
-    for the whole run.
-    """
-    from consistnav_bt.harness import Script, ScriptedObject
-
-    rng = np.random.default_rng(seed)
-    objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
-                           steps=(0, 1)) for _ in range(n)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.1,
-                            p_detect=0.2, detect_range=80) for _ in range(10)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
-             for _ in range(10)]
-    return Script(target="chair", objects=objs, frontiers=[(30.0, 0.0), (-30.0, 0.0)], seed=1)
+    return script(n, seed)
 
 
 def _episode(run, tree_path: str | os.PathLike, path: Path | None) -> dict:

@@ -330,6 +330,25 @@ class Harness:
                            max_steps=max_steps or self.script.max_steps, on_tick=on_tick)
 
 
+def crowded_script(n: int = 200, seed: int = 0) -> Script:
+    """A script whose memory holds about ``n`` candidates for the whole episode.
+
+    ``n`` chair-like objects seen once at step 0 (each founds a candidate), 10 weak,
+    flickering chairs and 10 sofas detected all episode long (so the memory keeps changing),
+    and two far frontiers: the agent pursues, verifies and fails over candidates for the
+    whole run. The tick benchmarks and the tick-budget test use it (issue: one tick of
+    ``trees/consistnav.yaml`` with 200 candidates at most 1 ms).
+    """
+    rng = np.random.default_rng(seed)
+    objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
+                           steps=(0, 1)) for _ in range(n)]
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.1,
+                            p_detect=0.2, detect_range=80) for _ in range(10)]
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
+             for _ in range(10)]
+    return Script(target="chair", objects=objs, frontiers=[(30.0, 0.0), (-30.0, 0.0)], seed=1)
+
+
 def straight_line_action(pose: np.ndarray, goal: np.ndarray, tolerance_deg: float = 15.0) -> str:
     """The harness planner: turn towards ``goal`` if the heading error exceeds the tolerance,
     else FORWARD (PlanAction's rule of the real stack, without obstacles)."""

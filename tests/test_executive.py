@@ -14,7 +14,7 @@ from consistnav_bt import blackboard, states
 from consistnav_bt import executive as fsec
 from consistnav_bt.behaviour import Leaf
 from consistnav_bt.executive import Pursuit
-from consistnav_bt.harness import Harness, Script, ScriptedObject
+from consistnav_bt.harness import Harness, Script, crowded_script
 from consistnav_bt.memory import CandidateMemory
 from consistnav_bt.tree import compile_file, compile_text, load_registry
 
@@ -236,14 +236,7 @@ def test_guards_declare_the_edges_they_force():
 # -- the tick budget -----------------------------------------------------------------------
 
 def _two_hundred_candidates() -> Harness:
-    rng = np.random.default_rng(0)
-    objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
-                           steps=(0, 1)) for _ in range(200)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.1,
-                            p_detect=0.2, detect_range=80) for _ in range(10)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
-             for _ in range(10)]
-    return Harness(Script(target="chair", objects=objs, frontiers=[(30.0, 0.0), (-30.0, 0.0)], seed=1))
+    return Harness(crowded_script(200, 0))
 
 
 def median_tick_seconds(path="trees/consistnav.yaml", steps=150) -> tuple[float, int]:
