@@ -17,11 +17,6 @@ from consistnav_bt.sim.types import STOP
 OK, NO = Status.SUCCESS, Status.FAILURE
 
 
-def _nav(leaf: Leaf):
-    nav = leaf.read_or("/map/nav", None)
-    return nav if nav is not None else leaf.read("/episode/stack").nav()
-
-
 class FuseTargetDetections(Leaf):
     """Fuse this step's target detections into the baseline's object map ``/memory/objects``.
 
@@ -73,7 +68,7 @@ class BaselineTargetSubgoal(Leaf):
         i = -1 if objects is None else objects.best(self.p.tau_conf, self.p.min_frames)
         if i < 0:
             return NO
-        nav = _nav(self)
+        nav = self.nav_query()
         key = (i, round(float(objects.xy[i, 0]), 1), round(float(objects.xy[i, 1]), 1))
         goal = objects.docks.get(key)
         if goal is None or not np.isfinite(nav.distance(goal)):
@@ -109,6 +104,6 @@ class BaselineStop(Leaf):
     def update(self) -> Status:
         goal = self.read_or("/plan/subgoal", None)
         if goal is not None and self.read_or("/plan/subgoal_kind", "none") == "approach":
-            if _nav(self).distance(np.asarray(goal)) <= self.p.r_stop:
+            if self.nav_query().distance(np.asarray(goal)) <= self.p.r_stop:
                 self.write("/plan/proposed_action", STOP)
         return OK

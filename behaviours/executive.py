@@ -36,17 +36,6 @@ from consistnav_bt.stability import docking_point, escape_subgoal, turn_toward
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 
-_TRANSITION_READS = ("/obs/step",)
-_TRANSITION_WRITES = ("/exec/state", "/exec/entered_step", "/exec/transitions")
-
-
-def _nav(leaf: Leaf):
-    """The planner's NavQuery: ``/map/nav`` if the mapping leaf published it, else the stack's."""
-    nav = leaf.read_or("/map/nav", None)
-    if nav is None:
-        nav = leaf.read("/episode/stack").nav()
-    return nav
-
 
 class _ExecutiveLeaf(Leaf):
     """Shared reads of the executive's leaves (not registered: ABSTRACT)."""
@@ -176,7 +165,7 @@ class TrackActiveCandidate(_ExecutiveLeaf):
             return OK
         top = mem.top_viable(t)
         pursuit.rank_hold = pursuit.rank_hold + 1 if top == active else 0
-        nav = _nav(self)
+        nav = self.nav_query()
         dock = mem.dock_of(active)
         d_now = math.inf
         if dock is not None:
@@ -704,7 +693,7 @@ class RecoverySubgoal(Leaf):
 
     def update(self) -> Status:
         pose = self.read("/obs/pose")
-        goal = escape_subgoal(pose, _nav(self), self.read("/exec/failed_regions"),
+        goal = escape_subgoal(pose, self.nav_query(), self.read("/exec/failed_regions"),
                               self.p.radius, self.p.region_radius)
         self.write("/plan/subgoal", goal if goal is not None else np.asarray(pose[:2], dtype=float))
         self.write("/plan/subgoal_kind", "recovery")

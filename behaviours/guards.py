@@ -28,6 +28,7 @@ from py_trees.common import Status
 
 from consistnav_bt import states
 from consistnav_bt.behaviour import Leaf, Param
+from consistnav_bt.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
 from consistnav_bt.executive import Pursuit
 from consistnav_bt.sim.types import ACTIONS, FORWARD, LEFT, STOP
 from consistnav_bt.stability import (RecoveryState, SpinBudget, StallTracker, escape_subgoal,
@@ -36,15 +37,6 @@ from consistnav_bt.stability import (RecoveryState, SpinBudget, StallTracker, es
                                      turn_toward)
 
 OK = Status.SUCCESS
-_TRANSITION_READS = ("/obs/step",)
-_TRANSITION_WRITES = ("/exec/state", "/exec/entered_step", "/exec/transitions")
-
-
-def _nav(leaf: Leaf):
-    nav = leaf.read_or("/map/nav", None)
-    if nav is None:
-        nav = leaf.read("/episode/stack").nav()
-    return nav
 
 
 def _events(leaf: Leaf) -> list:
@@ -102,7 +94,7 @@ class AntiSpin(Leaf):
         if self.read_or("/plan/subgoal_kind", None) == "face":
             self.feedback_message = f"b_spin {b}: {action} kept (facing the candidate at the docking point)"
             return OK
-        new_action, goal = translation_escape(pose, _nav(self), self.p.margin)
+        new_action, goal = translation_escape(pose, self.nav_query(), self.p.margin)
         if new_action == FORWARD:
             self.write("/plan/proposed_action", FORWARD)
             self.write("/plan/subgoal", goal)
@@ -144,9 +136,9 @@ class StallDetector(Leaf):
     }
     READS = ("/obs/pose", "/obs/step", "/exec/state", "/exec/active", "/exec/pursuit",
              "/memory/pcm", "/guard/stall", "/guard/recovery", "/exec/failed_regions",
-             "/guard/events") + _TRANSITION_READS
+             "/guard/events") + TRANSITION_KEYS_READ
     WRITES = ("/guard/stall", "/guard/recovery", "/exec/failed_regions",
-              "/guard/events") + _TRANSITION_WRITES
+              "/guard/events") + TRANSITION_KEYS_WRITE
     FORCES = ((states.APPROACH, states.VERIFY), ("Q_commit", states.FAILOVER))
 
     def update(self) -> Status:
@@ -229,9 +221,9 @@ class BoundedRecovery(Leaf):
     }
     READS = ("/obs/pose", "/obs/step", "/exec/state", "/exec/active", "/exec/pursuit",
              "/memory/pcm", "/guard/recovery", "/map/nav", "/episode/stack",
-             "/exec/failed_regions", "/exec/visited", "/guard/events") + _TRANSITION_READS
+             "/exec/failed_regions", "/exec/visited", "/guard/events") + TRANSITION_KEYS_READ
     WRITES = ("/guard/recovery", "/plan/proposed_action", "/plan/subgoal", "/plan/subgoal_kind",
-              "/exec/failed_regions", "/exec/visited", "/guard/events") + _TRANSITION_WRITES
+              "/exec/failed_regions", "/exec/visited", "/guard/events") + TRANSITION_KEYS_WRITE
     FORCES = (("Q_commit", states.FAILOVER),)
 
     def update(self) -> Status:
@@ -256,7 +248,7 @@ class BoundedRecovery(Leaf):
             failed.append((float(pose[0]), float(pose[1])))
             self.write("/exec/failed_regions", failed)
             mem.penalize(active, self.p.z_partial, step)
-            goal = escape_subgoal(pose, _nav(self), failed, self.p.escape_radius,
+            goal = escape_subgoal(pose, self.nav_query(), failed, self.p.escape_radius,
                                   self.p.region_radius)
             rec.start(step, goal, active, pursuit.d_best)
             log_event(_events(self), step, "BoundedRecovery", "start", candidate=int(active),

@@ -213,6 +213,15 @@ class Leaf(py_trees.behaviour.Behaviour):
                 f"leaf '{self.name}' ({type(self).__name__}) cannot write '{key}': {exc}"
             ) from None
 
+    def nav_query(self) -> Any:
+        """The planner's :class:`~consistnav_bt.planning.nav.NavQuery` for this step.
+
+        ``/map/nav`` when the mapping leaf published it this episode, else the stack's own
+        (``/episode/stack``); the leaf must declare both in READS.
+        """
+        nav = self.read_or("/map/nav", None)
+        return nav if nav is not None else self.read("/episode/stack").nav()
+
     def transition(self, to: str, reason: str) -> bool:
         """Force the executive state to ``to`` (the leaf must declare it in FORCES).
 

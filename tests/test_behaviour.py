@@ -116,3 +116,18 @@ def test_keys_outside_the_namespaces_are_refused():
         blackboard.define("/elsewhere/x", "int", "nope")
     assert blackboard.namespace_of("/memory/pcm") == "/memory"
     assert blackboard.namespace_of("/memory") is None
+
+
+def test_nav_query_prefers_the_published_map_and_falls_back_to_the_stack():
+    class Nav(Leaf):
+        READS = ("/map/nav", "/episode/stack")
+
+    class Stack:
+        def nav(self):
+            return "stack-nav"
+
+    blackboard.reset({"/episode/stack": Stack()})
+    leaf = Nav(name="n")
+    assert leaf.nav_query() == "stack-nav"
+    blackboard.storage()["/map/nav"] = "map-nav"
+    assert leaf.nav_query() == "map-nav"
