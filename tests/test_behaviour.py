@@ -122,6 +122,9 @@ def test_nav_query_prefers_the_published_map_and_falls_back_to_the_stack():
     class Nav(Leaf):
         READS = ("/map/nav", "/episode/stack")
 
+        def update(self):
+            return py_trees.common.Status.SUCCESS
+
     class Stack:
         def nav(self):
             return "stack-nav"
