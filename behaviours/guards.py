@@ -92,7 +92,13 @@ class AntiSpin(Leaf):
         if not suppress_turn(b, action, self.p.b_spin):
             return OK
         if self.read_or("/plan/subgoal_kind", None) == "face":
-            self.feedback_message = f"b_spin {b}: {action} kept (facing the candidate at the docking point)"
+            # At the docking point (FaceCandidateAtDock) the turns keep the candidate in view;
+            # past the budget a step towards it breaks the run of pure turns instead of the
+            # escape subgoal, which would drive away from the candidate being verified.
+            self.write("/plan/proposed_action", FORWARD)
+            spin.suppressed += 1
+            log_event(_events(self), step, "AntiSpin", "suppressed_face_turn", b_spin=b, was=action)
+            self.feedback_message = f"b_spin {b}: {action} -> FORWARD towards the candidate"
             return OK
         new_action, goal = translation_escape(pose, self.nav_query(), self.p.margin)
         if new_action == FORWARD:

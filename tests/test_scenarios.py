@@ -198,8 +198,9 @@ def dock_and_face_script(seed):
 @pytest.mark.parametrize("seed", [2, 4, 6])
 def test_verify_at_the_docking_point_holds_position_and_faces_the_candidate(trees, seed):
     """VERIFY at the docking point: the agent stays where it docked (no 0.25 m shuttle with a
-    half turn each way), turns to face mu within a half turn and keeps it within one turn
-    (30 deg) of its heading, and the gate, the docking check and STOP follow."""
+    half turn each way; at most AntiSpin's one step towards the candidate once the facing
+    turns exceed B_spin), turns to face mu within a half turn and keeps it in view, and the
+    gate, the docking check and STOP follow."""
     ticks = []                                           # (state, d_now, pose, mu) per tick
 
     def on_tick(step, store):
@@ -219,14 +220,21 @@ def test_verify_at_the_docking_point_holds_position_and_faces_the_candidate(tree
         assert sum(t[0] == "VERIFY" for t in ticks[k0:]) >= 3, name   # ... with evidence still to gather
         hold = [k for k in range(k0, len(ticks)) if ticks[k][0] in ("VERIFY", "FINAL_APPROACH", "SUCCESS")]
         here = ticks[k0][2]
-        for k in hold:                                   # no shuttling: it stays where it docked
-            assert math.hypot(*(ticks[k][2][:2] - here[:2])) <= 0.05, (name, k)
+        for k in hold:   # no shuttling: it stays where it docked, or one step nearer the candidate
+            moved = ticks[k][2][:2] - here[:2]       # (AntiSpin's step past B_spin facing turns)
+            assert math.hypot(*moved) <= 0.05 or (
+                math.hypot(*moved) <= 0.25 + 1e-6
+                and math.hypot(*(ticks[k][2][:2] - ticks[k][3])) < math.hypot(*(here[:2] - ticks[k][3]))), (name, k)
         assert max_turn_run(r.actions[k0:], start=0) <= 6, name   # no half circles
         errs = [abs(math.degrees(_heading_error(ticks[k][2], ticks[k][3]))) for k in hold]
         first = next(j for j, e in enumerate(errs) if e <= 30.0)
         assert first <= 6, name                          # turns to face mu (<= a half turn) ...
-        assert all(e <= 30.0 + 1e-6 for e in errs[first:]), name   # ... and keeps it in view
+        assert all(e <= HALF_HFOV_DEG for e in errs[first:]), name   # ... and keeps it in view
         assert r.actions[-1] == "STOP"
+
+
+#: The camera's half field of view (79 deg HFOV): within it the candidate is in view.
+HALF_HFOV_DEG = 39.5
 
 
 def _heading_error(pose, xy):
