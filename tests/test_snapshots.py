@@ -871,6 +871,17 @@ class Holder:
     b: object = None
 
 
+def _has_nan(v) -> bool:
+    """True if ``v`` holds a NaN anywhere (NaN != NaN, so a copy of it never compares equal)."""
+    if isinstance(v, float):
+        return v != v
+    if isinstance(v, dict):
+        return any(_has_nan(x) for x in v.values())
+    if isinstance(v, (list, tuple)):
+        return any(_has_nan(x) for x in v)
+    return False
+
+
 @settings(max_examples=300, deadline=None)
 @given(json_values, json_values)
 def test_equal_content_tokens_mean_equal_summaries(v, w):
@@ -884,7 +895,7 @@ def test_equal_content_tokens_mean_equal_summaries(v, w):
             assert summarise(x) == summarise(y)
         copy = make(json.loads(json.dumps(v))) if tx is not None else None
         if copy is not None and content_token(copy) is not None and _strict(v) == _strict(json.loads(json.dumps(v))):
-            assert content_token(copy) == tx or v != v  # the same content: the same token (NaN aside)
+            assert content_token(copy) == tx or _has_nan(v)  # the same content: the same token (NaN aside)
 
 
 def test_content_token_covers_plain_contents_only():
