@@ -29,6 +29,11 @@ from consistnav_bt.harness import Harness, crowded_script
 from consistnav_bt.tree import compile_file
 
 
+#: The budget of one tick with about 200 candidates (issue: "at most 1 ms"). A benchmark
+#: checks it (exit 1 when not met); tests only check deterministic proxies of it.
+BUDGET_MS = 1.0
+
+
 def harness(seed: int = 0) -> Harness:
     return Harness(crowded_script(200, seed))
 
@@ -52,7 +57,7 @@ def run(path: str, steps: int) -> dict:
             "states": Counter(result.states)}
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tree", default="trees/consistnav.yaml")
     ap.add_argument("--steps", type=int, default=300)
@@ -65,8 +70,12 @@ def main() -> None:
         medians.append(r["median_ms"])
         print(f"run {k + 1}: {r['ticks']} ticks, {r['candidates']} candidates: median "
               f"{r['median_ms']:.3f} ms, p90 {r['p90_ms']:.3f} ms; states {dict(r['states'])}")
-    print(f"one tick of {args.tree} with ~200 candidates: best median {min(medians):.3f} ms")
+    best = min(medians)
+    verdict = "met" if best <= BUDGET_MS else "NOT met"
+    print(f"one tick of {args.tree} with ~200 candidates: best median {best:.3f} ms "
+          f"(budget {BUDGET_MS:g} ms: {verdict})")
+    return 0 if best <= BUDGET_MS else 1
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

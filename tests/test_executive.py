@@ -1,12 +1,12 @@
 """FSEC (Sec. 3.4): predicates by hand, the leaves in inline trees, the shipped trees' state
-graphs, the leaves' declarations, and the tick budget of the full tree."""
+graphs, the leaves' declarations, and a deterministic proxy of the full tree's tick budget."""
 
 import glob
 import inspect
 import math
-import time
 
 import numpy as np
+import py_trees
 import pytest
 from py_trees.common import Status
 
@@ -233,37 +233,40 @@ def test_guards_declare_the_edges_they_force():
     assert reg.get("AntiSpin").forced_edges({}) == [] and reg.get("VerifiedStop").forced_edges({}) == []
 
 
-# -- the tick budget -----------------------------------------------------------------------
+# -- the tick budget (its proxy) ---------------------------------------------------------
+# The 1 ms budget of one tick with 200 candidates is a benchmark
+# (python -m benchmarks.bench_executive_tick); a test on a shared machine can only check
+# what makes the tick cheap: the number of nodes a tick visits does not grow with the
+# number of candidates (the memory's work is vectorised inside one leaf).
 
-def _two_hundred_candidates() -> Harness:
-    return Harness(crowded_script(200, 0))
+class _VisitCounter(py_trees.visitors.VisitorBase):
+    """Counts the behaviours one tick visits (py_trees calls ``run`` on each)."""
 
+    def __init__(self):
+        super().__init__(full=False)
+        self.ticks: list[int] = []
 
-def median_tick_seconds(path="trees/consistnav.yaml", steps=150) -> tuple[float, int]:
-    """Median wall time of one tick after the initial scan, and the memory's size."""
-    ct = compile_file(path)
-    tree = ct.tree
-    times = []
-    tick = tree.tick
+    def initialise(self):
+        self.ticks.append(0)
 
-    def timed(*a, **k):
-        t0 = time.perf_counter()
-        tick(*a, **k)
-        times.append(time.perf_counter() - t0)
-
-    tree.tick = timed
-    h = _two_hundred_candidates()
-    h.run(tree, max_steps=steps)
-    return float(np.median(times[13:])), len(blackboard.storage()["/memory/pcm"])
+    def run(self, behaviour):
+        self.ticks[-1] += 1
 
 
-def test_one_tick_of_the_full_tree_with_200_candidates_is_under_a_millisecond():
-    # tolerant of a busy machine: the best median of three runs must meet the budget
-    best = math.inf
-    for _ in range(3):
-        med, n = median_tick_seconds()
-        assert n >= 180
-        best = min(best, med)
-        if best <= 1e-3:
-            break
-    assert best <= 1e-3, f"median tick {best * 1e3:.2f} ms"
+def visits_per_tick(n_candidates: int, steps: int = 150) -> tuple[list[int], int]:
+    """Nodes visited by each tick after the initial scan, and the memory's final size."""
+    ct = compile_file("trees/consistnav.yaml")
+    counter = _VisitCounter()
+    ct.tree.visitors.append(counter)
+    Harness(crowded_script(n_candidates, 0)).run(ct.tree, max_steps=steps)
+    return counter.ticks[13:], len(blackboard.storage()["/memory/pcm"])
+
+
+def test_a_tick_visits_as_many_nodes_with_200_candidates_as_with_20():
+    many, n_many = visits_per_tick(200)
+    few, n_few = visits_per_tick(20)
+    assert n_many >= 180 and n_few < 60
+    # one state branch runs per tick: the busiest tick visits about a third of the tree's
+    # 121 nodes, whatever the memory holds (a per-candidate node or loop would show here)
+    assert 20 <= max(many) <= 45 and 20 <= max(few) <= 45
+    assert abs(sum(many) / len(many) - sum(few) / len(few)) < 5

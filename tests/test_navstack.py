@@ -47,9 +47,33 @@ def test_bad_frames_and_a_raising_detector_are_counted_not_fatal():
     assert _step(raising, good) == [] and raising.stats["detector_errors"] == 1
     assert "model crashed" in raising.last_error
     assert raising.occupancy.explored.any()          # the map still updates from depth
-    assert stack.frontiers() is not None
+    # the frontiers of the one good frame (the others add nothing), asserted below
+    assert len(stack.frontiers()) == 2
     action, path = stack.plan_action(np.array([np.nan, 0.0]))
     assert action == LEFT and path is None
+
+
+def test_frontiers_of_one_frame_are_the_view_edge_and_the_chairs_shadow():
+    # One frame from (0, 0) facing +x in a 6 x 5 m room: the explored wedge (HFOV 79 deg)
+    # reaches the far wall (x = 3), which is occupied, so it is no frontier. What borders
+    # unknown space is the wedge's right edge (at -39.5 deg, unobstructed) and the shadow
+    # behind the chair at (1.5, 1.0) (bearing 33.7 deg, 1.8 m away), which also hides the
+    # wedge's left edge beyond it.
+    stack = _stack()
+    _step(stack, observation(BOXES, (0, 0, 0), CAM))
+    found = stack.frontiers()
+    assert len(found) == 2
+    edge, shadow = found                                  # largest first
+    bearing = lambda f: np.degrees(np.arctan2(f.waypoint[1], f.waypoint[0]))  # noqa: E731
+    half_fov = CAM.hfov_deg / 2
+    assert abs(bearing(edge) + half_fov) < 3.0            # on the right edge of the view
+    assert edge.size > 2 * shadow.size                    # a whole ray against a short shadow
+    chair_bearing = np.degrees(np.arctan2(1.0, 1.5))
+    assert abs(bearing(shadow) - chair_bearing) < 12.0    # behind the chair ...
+    assert np.hypot(*shadow.waypoint) > np.hypot(1.5, 1.0)  # ... farther than it
+    for f in found:                                       # waypoints inside the room, reachable
+        assert -3 < f.waypoint[0] < 3 and -2.5 < f.waypoint[1] < 2.5
+        assert np.isfinite(f.distance) and f.distance > 0
 
 
 def test_detections_are_projected_and_maps_fill_during_a_scan():

@@ -204,9 +204,9 @@ def test_changed_module_is_reloaded(tmp_path):
     d = folder(tmp_path, **{"m.py": LEAF.format(name="First")})
     assert "First" in load_registry(extra_dirs=[d], builtin=False)
     import os
-    import time
+    before = (d / "m.py").stat().st_mtime
     (d / "m.py").write_text(LEAF.format(name="Second"))
-    later = time.time() + 5
+    later = before + 5  # a later mtime, whatever the file system's resolution
     os.utime(d / "m.py", (later, later))
     reg = load_registry(extra_dirs=[d], builtin=False)
     assert "Second" in reg and "First" not in reg
