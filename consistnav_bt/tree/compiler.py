@@ -47,8 +47,9 @@ from consistnav_bt.tree.source import Map, Scalar, Seq, Value, describe, parse
 #: The only format version.
 VERSION = 1
 
-#: Top-level keys of a tree file.
-TOP_KEYS = ("version", "name", "description", "params", "subtrees", "root")
+#: Top-level keys of a tree file (``extends`` is this project's extension of TREE_FORMAT.md:
+#: a variant names the tree it derives from and replaces only what differs).
+TOP_KEYS = ("version", "name", "description", "extends", "params", "subtrees", "root")
 
 #: A tree's name.
 TREE_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -227,9 +228,11 @@ class _File:
     description: str = ""
     params: dict[str, Any] = field(default_factory=dict)
     param_at: dict[str, Scalar] = field(default_factory=dict)
+    param_origin: dict[str, str] = field(default_factory=dict)    # name -> FILE:LINE of its value
     subtrees: dict[str, Path | None] = field(default_factory=dict)   # None: file missing
     subtree_shown: dict[str, str] = field(default_factory=dict)
     root: Value | None = None
+    root_shown: str = ""                         # the file the root is written in (a base's, with extends)
 
 
 @dataclass
@@ -356,10 +359,84 @@ class _Compiler:
         ok &= self._file_params(f, doc.get("params"))
         ok &= self._file_subtrees(f, doc.get("subtrees"))
         root = doc.get("root")
+        f.root, f.root_shown = root, f.shown
+        if doc.get("extends") is not None:
+            return self._extends(f, doc) and ok
         if root is None:
             add(f.shown, doc.line, doc.col, "missing-key", "the tree has no 'root' node")
             ok = False
-        f.root = root
+        return ok
+
+    def _extends(self, f: _File, doc: Map) -> bool:
+        """``extends: BASE``: the base file's params, subtrees and root, with this file's
+        ``params:`` overriding the base's values and its ``subtrees:`` replacing the base's
+        entries of the same names (its ``root:``, if any, replacing the base's root).
+
+        A variant can only override what the base defines: a param or a subtree name the
+        base does not have is an error at the variant's key (a typo would otherwise be
+        silently ignored), so a variant is the base plus its documented differences.
+        """
+        v = doc.get("extends")
+        if not (isinstance(v, Scalar) and isinstance(v.value, str) and v.value.strip()):
+            self.diags.add(f.shown, v.line, v.col, "param-type",
+                           f"extends: expected the path of a tree file, got {describe(v)}")
+            return False
+        target = f.base / v.value
+        if not target.is_file():
+            why = "is not a file" if target.exists() else "does not exist"
+            self.diags.add(f.shown, v.line, v.col, "subtree-not-found",
+                           f"extends: {v.value} {why} (paths are relative to this file's folder)")
+            return False
+        key = target.resolve()
+        chain = [x.key for x in self.stack] + [f.key]
+        if key in chain:
+            names = [x.shown for x in self.stack] + [f.shown, v.value]
+            self.diags.add(f.shown, v.line, v.col, "subtree-cycle",
+                           f"trees extend each other: {' -> '.join(names)}")
+            return False
+        shown = _shown_join(f.shown, f.base, v.value, self.stack)
+        if key in self.files:
+            base = self.files[key]
+        else:
+            text = read_text(target, shown, self.diags, "subtree-not-found",
+                             at=(f.shown, v.line, v.col))
+            if text is None:
+                return False
+            self.stack.append(f)
+            try:
+                base = self._load_text(text, shown, key, target.parent)
+            finally:
+                self.stack.pop()
+        if not base.ok:
+            return False
+        ok = True
+        own_params, own_subtrees = dict(f.params), dict(f.subtrees)
+        for name in own_params:
+            if name not in base.params:
+                k = f.param_at[name]
+                self.diags.add(f.shown, k.line, k.col, "undefined-ref",
+                               f"param '{name}' is not a param of {base.shown}, which this tree "
+                               f"extends{did_you_mean(name, base.params)}; a variant overrides "
+                               f"the base's params only")
+                ok = False
+        params_v = doc.get("subtrees")
+        for name in own_subtrees:
+            if name not in base.subtrees:
+                k = params_v.key(name) if isinstance(params_v, Map) else v
+                self.diags.add(f.shown, k.line, k.col, "subtree-not-found",
+                               f"subtree '{name}' is not declared by {base.shown}, which this "
+                               f"tree extends{did_you_mean(name, base.subtrees)}; a variant "
+                               f"replaces the base's subtrees only")
+                ok = False
+        f.params = {**base.params, **own_params}
+        f.param_at = {**base.param_at, **f.param_at}
+        f.param_origin = {**base.param_origin, **f.param_origin}
+        f.subtrees = {**base.subtrees, **own_subtrees}
+        f.subtree_shown = {**base.subtree_shown, **f.subtree_shown}
+        if f.root is None:
+            f.root, f.root_shown = base.root, base.root_shown
+        if not f.description:
+            f.description = base.description
         return ok
 
     def _file_params(self, f: _File, value: Value | None) -> bool:
@@ -380,6 +457,7 @@ class _Compiler:
             ok &= literal is not _BAD
             f.params[k.value] = literal  # a bad value stays _BAD: its uses are not errors again
             f.param_at[k.value] = k
+            f.param_origin[k.value] = f"{f.shown}:{k.line}"
         return ok
 
     def _literal(self, f: _File, v: Value, what: str) -> Any:
@@ -461,7 +539,7 @@ class _Compiler:
     # -- scopes -------------------------------------------------------------------------------
     def _scope(self, f: _File, include: dict[str, Any], include_origin: dict[str, str]) -> _Scope:
         params = dict(f.params)
-        origin = {k: f"{f.shown}:{f.param_at[k].line}" for k in params}
+        origin = {k: f.param_origin[k] for k in params}
         params.update(include)
         origin.update(include_origin)
         for k, v in self.overrides.items():
@@ -510,7 +588,7 @@ class _Compiler:
             name = m.group(1)
             if name not in scope.params:
                 self._err(scope, v, "undefined-ref",
-                          f"no param '{name}' in scope of {scope.file.shown}"
+                          f"no param '{name}' in scope of {scope.file.root_shown}"
                           f"{did_you_mean(name, scope.params)}")
                 return _BAD
             return scope.params[name]  # may be _BAD: already reported where it is set
@@ -542,7 +620,7 @@ class _Compiler:
         return x
 
     def _err(self, scope: _Scope, at: Value | Scalar, code: str, message: str) -> None:
-        self.diags.add(scope.file.shown, at.line, at.col, code, message)
+        self.diags.add(scope.file.root_shown, at.line, at.col, code, message)
 
     def _unknown_keys(self, cfg: Map, allowed, scope: _Scope, what: str) -> bool:
         ok = True
@@ -700,12 +778,12 @@ class _Compiler:
                 continue
             if ctx.state is not None and src == frozenset(states.STATES):
                 src = frozenset({ctx.state})
-            self.graph.add_edges(src, dst, EdgeOrigin(FORCED, node_name, scope.file.shown,
+            self.graph.add_edges(src, dst, EdgeOrigin(FORCED, node_name, scope.file.root_shown,
                                                       key.line, key.col))
 
     def _mark(self, node, node_type: str, scope: _Scope, at: Scalar | Value,
               params: dict[str, Any] | None = None) -> None:
-        node.source = (scope.file.shown, at.line, at.col)
+        node.source = (scope.file.root_shown, at.line, at.col)
         node.node_type = node_type
         if params is not None:
             node.params = params
@@ -899,7 +977,7 @@ class _Compiler:
                     ok = False
                     continue
                 include[k.value] = x
-                include_origin[k.value] = f"{f.shown}:{k.line}"
+                include_origin[k.value] = f"{f.root_shown}:{k.line}"
         name = self._name(cfg, scope, "") if cfg is not None else ""
         if name is _BAD or not ok:
             return None
@@ -934,7 +1012,7 @@ class _Compiler:
         name = self._name(value, scope, state if isinstance(state, str) else "state")
         ok &= name is not _BAD
         if ok:
-            self.graph.add_branch(Branch(state, scope.file.shown, key.line, key.col))
+            self.graph.add_branch(Branch(state, scope.file.root_shown, key.line, key.col))
         inner = _Ctx(state=state if ok else ctx.state)
         children = self._children(children_v, scope, inner, f"state {state}", key) \
             if children_v is not None else None
@@ -986,7 +1064,7 @@ class _Compiler:
         node = builtins.Transition(name=name, to=to, reason=reason)
         self._mark(node, "transition", scope, key, {"to": to, "reason": reason})
         sources = frozenset({ctx.state}) if ctx.state else frozenset(states.STATES)
-        self.graph.add_edges(sources, to, EdgeOrigin(TRANSITION, name, scope.file.shown, key.line, key.col))
+        self.graph.add_edges(sources, to, EdgeOrigin(TRANSITION, name, scope.file.root_shown, key.line, key.col))
         return _Built(node)
 
 

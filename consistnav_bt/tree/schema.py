@@ -132,13 +132,17 @@ def build_schema(registry: Registry) -> dict[str, Any]:
             "version": {"const": 1, "description": "the format version; only 1"},
             "name": {"type": "string", "pattern": TREE_NAME.pattern, "description": "the tree's name"},
             "description": {"type": "string", "description": "what the tree is for"},
+            "extends": {"type": "string", "description": "a variant: the tree file (relative to this "
+                        "file) whose params, subtrees and root it takes; its own params and "
+                        "subtrees override the base's of the same names"},
             "params": {"type": "object", "description": "tree params, used as $name",
                        "additionalProperties": {"anyOf": [scalar, {"type": "array", "items": scalar}]}},
             "subtrees": {"type": "object", "description": "name -> path relative to this file",
                          "additionalProperties": {"type": "string"}},
             "root": {"$ref": "#/$defs/node"},
         },
-        "required": ["version", "name", "root"],
+        "required": ["version", "name"],
+        "anyOf": [{"required": ["root"]}, {"required": ["extends"]}],
         "additionalProperties": False,
         "$defs": {"node": {"anyOf": node_forms}},
     }

@@ -1,46 +1,15 @@
-# VARIANT of trees/consistnav.yaml: the full tree with AntiSpin as the first guard (see stability_guards_antispin_first.yaml).
-# The same leaves as the shipped tree with their default params; only one subtree differs,
-# so the difference in behaviour is the reordering alone. Compare with:
+# VARIANT of trees/consistnav.yaml: the full tree with AntiSpin as the first guard
+# (see stability_guards_antispin_first.yaml).
+#
+# `extends` takes the full tree whole - its params, its subtrees and its root - and the
+# `subtrees:` below replaces one of them, so the only difference in behaviour is the
+# reordering: every leaf has the full tree's params (tests/test_tree_variants.py checks it),
+# and --set changes this tree's params exactly as it changes the full tree's. Compare with:
 #   consistnav-bt graph trees/variants/consistnav_antispin_first.yaml
+#   consistnav-bt validate trees/variants/consistnav_antispin_first.yaml --set k_s=8
 version: 1
 name: consistnav_antispin_first
-description: ConsistNav variant - antispin_first.
+description: ConsistNav variant - the SAAC guards with AntiSpin first.
+extends: ../consistnav.yaml
 subtrees:
-  initial_scan: ../subtrees/initial_scan.yaml
-  executive: ../subtrees/executive.yaml
-  failover: ../subtrees/failover.yaml
   guards: stability_guards_antispin_first.yaml
-root:
-  sequence:
-    name: step
-    children:
-      - Perceive
-      - UpdateMaps
-      - UpdateCandidateMemory
-      - TrackActiveCandidate
-      - selector:
-          name: scan_or_execute
-          children:
-            - subtree: initial_scan
-            - sequence:
-                name: execute
-                children:
-                  - selector:
-                      name: fsec
-                      children:
-                        - subtree: executive
-                        - state:
-                            is: FAILOVER
-                            children:
-                              - CountFailover
-                              - subtree: failover
-                              - selector:
-                                  name: failover_subgoal
-                                  children:
-                                    - CandidateSubgoal: {kind: approach}
-                                    - RecoverySubgoal
-                  - PlanAction
-                  - FaceCandidateAtDock                    # VERIFY at the docking point: hold, face the candidate
-                  - StopOnSuccess
-                  - subtree: guards
-      - EmitAction

@@ -1,46 +1,14 @@
-# VARIANT of trees/consistnav.yaml: the full tree with the failover routes reordered: return to search first (see failover_search_first.yaml).
-# The same leaves as the shipped tree with their default params; only one subtree differs,
-# so the difference in behaviour is the reordering alone. Compare with:
+# VARIANT of trees/consistnav.yaml: the full tree with the failover routes reordered,
+# return to search first (see failover_search_first.yaml).
+#
+# `extends` takes the full tree whole - its params, its subtrees and its root - and the
+# `subtrees:` below replaces one of them, so the only difference in behaviour is the
+# reordering: every leaf has the full tree's params (tests/test_tree_variants.py checks it),
+# and --set changes this tree's params exactly as it changes the full tree's. Compare with:
 #   consistnav-bt graph trees/variants/consistnav_search_first.yaml
 version: 1
 name: consistnav_search_first
-description: ConsistNav variant - search_first.
+description: ConsistNav variant - the failover routes with return-to-search first.
+extends: ../consistnav.yaml
 subtrees:
-  initial_scan: ../subtrees/initial_scan.yaml
-  executive: ../subtrees/executive.yaml
   failover: failover_search_first.yaml
-  guards: ../subtrees/stability_guards.yaml
-root:
-  sequence:
-    name: step
-    children:
-      - Perceive
-      - UpdateMaps
-      - UpdateCandidateMemory
-      - TrackActiveCandidate
-      - selector:
-          name: scan_or_execute
-          children:
-            - subtree: initial_scan
-            - sequence:
-                name: execute
-                children:
-                  - selector:
-                      name: fsec
-                      children:
-                        - subtree: executive
-                        - state:
-                            is: FAILOVER
-                            children:
-                              - CountFailover
-                              - subtree: failover
-                              - selector:
-                                  name: failover_subgoal
-                                  children:
-                                    - CandidateSubgoal: {kind: approach}
-                                    - RecoverySubgoal
-                  - PlanAction
-                  - FaceCandidateAtDock                    # VERIFY at the docking point: hold, face the candidate
-                  - StopOnSuccess
-                  - subtree: guards
-      - EmitAction

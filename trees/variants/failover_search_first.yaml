@@ -5,14 +5,12 @@
 # never switched for the next one directly (FAILOVER -> APPROACH never happens); the agent
 # re-commits only through SEARCH -> SUSPECT, i.e. the next candidate must again be strong or
 # persistent and be re-confirmed. Same leaves, same params; only the order differs.
+#
+# `extends` keeps the shipped file's params (one source of truth); only the root differs.
 version: 1
 name: failover_search_first
 description: FAILOVER routes with return-to-search first (a reconfiguration example).
-params:
-  recent_steps: 40
-  r_close: 1.5
-  dock_retries: 2
-  failover_budget: 3
+extends: ../subtrees/failover.yaml
 root:
   selector:
     name: failover_routes
