@@ -16,8 +16,10 @@ import importlib.util
 import os
 import sys
 
+from pathlib import Path
+
 from consistnav_bt import __version__, paths
-from consistnav_bt.errors import ConsistNavError
+from consistnav_bt.errors import ConsistNavError, InputError
 
 #: Modules that contribute subcommands, in the order they appear in ``--help``.
 SUBCOMMAND_MODULES = (
@@ -30,6 +32,17 @@ SUBCOMMAND_MODULES = (
 
 
 class _Parser(argparse.ArgumentParser):
+    """The parser of the command and of every subcommand (``add_subparsers`` makes them of
+    this class): usage errors are one line and exit 2, and ``--home`` is accepted before or
+    after the subcommand (``consistnav-bt --home D validate ...`` or ``... validate --home D``).
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.add_argument("--home", metavar="DIR", default=argparse.SUPPRESS,
+                          help="a folder with your own behaviours/, trees/ and scenes/ "
+                               "(default: $CONSISTNAV_HOME)")
+
     def error(self, message: str) -> None:  # usage errors: one line, exit 2
         self.print_usage(sys.stderr)
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -41,9 +54,6 @@ def build_parser() -> argparse.ArgumentParser:
         description="ConsistNav-BT: YAML behaviour trees for the ConsistNav semantic executive.",
     )
     parser.add_argument("--version", action="version", version=f"consistnav-bt {__version__}")
-    parser.add_argument("--home", metavar="DIR",
-                        help="a folder with your own behaviours/, trees/ and scenes/ "
-                             "(default: $CONSISTNAV_HOME)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in SUBCOMMAND_MODULES:
         if importlib.util.find_spec(name) is None:
@@ -52,15 +62,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_home(home: str | None) -> None:
+    """Use ``home`` (``--home``), or ``$CONSISTNAV_HOME``; either must name a folder."""
+    if home is not None:
+        if not Path(home).is_dir():
+            raise InputError(f"--home: {'not a folder' if Path(home).exists() else 'no such folder'}; "
+                             f"give a folder holding your behaviours/, trees/ or scenes/",
+                             home, code="bad-home")
+        paths.set_home(home)
+        return
+    env = os.environ.get("CONSISTNAV_HOME")
+    if env and not Path(env).is_dir():
+        raise InputError("CONSISTNAV_HOME names no folder; set it to a folder holding your "
+                         "behaviours/, trees/ or scenes/, or unset it", env, code="bad-home")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.home:
-        paths.set_home(args.home)
-    if not getattr(args, "func", None):
-        parser.print_help(sys.stderr)
-        return 2
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help(sys.stderr)
+            return 2
+        check_home(getattr(args, "home", None))
         return int(args.func(args) or 0)
     except ConsistNavError as exc:
         print(str(exc), file=sys.stderr)

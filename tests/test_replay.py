@@ -171,6 +171,11 @@ def test_when_forms(snap, expr, ticks):
     assert matching_ticks(snap, expr) == ticks
 
 
+def test_when_nesting_up_to_the_limit_still_works(snap):
+    deep = "(" * 32 + "not " * 31 + "state changed" + ")" * 32   # 63 levels, an odd count of nots
+    assert matching_ticks(snap, deep) == matching_ticks(snap, "not state changed")
+
+
 def test_when_on_the_command_line(capsys, snap_path):
     code, out, _ = run_cli(capsys, snap_path, "--when", "state changed")
     assert code == 0
@@ -193,6 +198,9 @@ def test_when_on_the_command_line(capsys, snap_path):
     ("step changed", "holds at every tick"),
     ("state > VERIFY", "compared with == or !="),
     ("/obs/step > high", "compares numbers"),
+    # 5,000 nested parentheses or nots: a one-line error, not a RecursionError
+    ("(" * 5000 + "state changed" + ")" * 5000, "nest more than 64 deep"),
+    ("not " * 5000 + "state changed", "nest more than 64 deep"),
 ])
 def test_bad_expressions_are_one_line_errors(capsys, snap_path, snap, expr, needle):
     with pytest.raises(ExpressionError) as info:

@@ -40,8 +40,8 @@ def test_suite_scene(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["scenes", "show", "nosuch", "-o", "X/top.png"], "no-file"),
-    (["scenes", "show", "studio", "-o", "/nonexistent/dir/top.png"], "does not exist"),
+    (["scenes", "show", "nosuch", "-o", "X/top.png"], "bad-out"),
+    (["scenes", "show", "studio", "-o", "/nonexistent/dir/top.png"], "the folder /nonexistent/dir does not exist"),
     (["scenes", "show", "studio", "-o", "top.jpg"], ".png"),
     (["scenes", "render", "apartment:x", "-o", "f.png"], "integer"),
     (["scenes", "show", "studio", "--suite", "s.yaml", "-o", "f.png"], "not both"),

@@ -457,6 +457,15 @@ def test_a_gunzipped_snapshot_reads_too(recorded, tmp_path):
     (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 2}\n'), "version 2"),
     (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 1, "tree": {"nodes": 3}}\n'), "malformed"),
     (gzip.compress(b"no newline"), "no header line"),
+    # a header whose children point back up: replaying it would walk the cycle for ever
+    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 1, "tree": {"nodes": ['
+                   b'{"id": 0, "name": "a", "children": [1]}, {"id": 1, "name": "b", "children": [0]}]}}\n'),
+     "not a later node id (a cycle"),
+    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 1, "tree": {"nodes": ['
+                   b'{"id": 0, "name": "a", "children": [1, 2]}, {"id": 1, "name": "b", "children": [2]},'
+                   b' {"id": 2, "name": "c"}]}}\n'), "node 2 is a child of both node 0 and node 1"),
+    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 1, "tree": {"nodes": ['
+                   b'{"id": 0, "name": "a"}, {"id": 1, "name": "b"}]}}\n'), "node 1 has no parent"),
 ])
 def test_a_file_that_is_not_a_snapshot_is_a_one_line_error(tmp_path, content, needle):
     p = tmp_path / "bad.snap.jsonl.gz"
@@ -464,7 +473,8 @@ def test_a_file_that_is_not_a_snapshot_is_a_one_line_error(tmp_path, content, ne
     with pytest.raises(SnapshotError) as info:
         read_snapshot(p)
     msg = str(info.value)
-    assert msg.startswith(str(p) + ": error[") and needle in msg and "\n" not in msg
+    # the place is the line of the JSON Lines text (1: the header)
+    assert msg.startswith(str(p) + ":1: error[") and needle in msg and "\n" not in msg
 
 
 def test_a_missing_file_is_a_one_line_error(tmp_path):

@@ -64,6 +64,10 @@ _TOKEN = re.compile(r"""
 """, re.VERBOSE)
 
 _KEYWORDS = {"and", "or", "not", "changed", "true", "false", "null"}
+
+#: How deep ``not`` and parentheses may nest (the parser is recursive-descent; a limit keeps a
+#: pathological expression an error message, not a RecursionError).
+MAX_DEPTH = 64
 _FIELDS = ("state", "action", "step", "tick")
 STATUSES: tuple[str, ...] = ("SUCCESS", "FAILURE", "RUNNING", "INVALID", "NOT_TICKED")
 _STATUS_CODE = {name: code for code, name in fmt.STATUS_NAMES.items()}
@@ -144,6 +148,7 @@ class _Parser:
         self.snapshot = snapshot
         self.tokens = tokenize(expr, file=snapshot.path)
         self.i = 0
+        self.depth = 0
         if len(self.tokens) == 1:
             raise self.error("the expression is empty; try 'state changed'", self.tokens[0])
 
@@ -184,18 +189,28 @@ class _Parser:
 
     def not_expr(self) -> Predicate:
         tok = self.peek()
+        if tok.keyword == "not" or tok.kind == "lparen":
+            self.depth += 1
+            if self.depth > MAX_DEPTH:
+                raise self.error(f"'not' and parentheses nest more than {MAX_DEPTH} deep here; "
+                                 f"write a flatter expression", tok)
+            try:
+                return self._nested(tok)
+            finally:
+                self.depth -= 1
+        return self.condition()
+
+    def _nested(self, tok: Token) -> Predicate:
+        """``not X`` or ``( X )``, one level deeper."""
+        self.take()
         if tok.keyword == "not":
-            self.take()
             inner = self.not_expr()
             return lambda ctx: not inner(ctx)
-        if tok.kind == "lparen":
-            self.take()
-            inner = self.or_expr()
-            close = self.take()
-            if close.kind != "rparen":
-                raise self.error(f"expected ')' to close the '(' at column {tok.col}", close)
-            return inner
-        return self.condition()
+        inner = self.or_expr()
+        close = self.take()
+        if close.kind != "rparen":
+            raise self.error(f"expected ')' to close the '(' at column {tok.col}", close)
+        return inner
 
     def condition(self) -> Predicate:
         subject = self.take()

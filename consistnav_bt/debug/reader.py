@@ -35,10 +35,15 @@ MISSING = object()
 
 
 class SnapshotError(InputError):
-    """A file that cannot be read as a snapshot: ``FILE: error[CODE]: message``."""
+    """A file that cannot be read as a snapshot: ``FILE[:LINE]: error[CODE]: message``.
 
-    def __init__(self, file: str | os.PathLike, message: str, code: str = "not-a-snapshot"):
-        super().__init__(message, file=str(file), code=code)
+    ``line`` is the line of the (decompressed) JSON Lines text the problem is on: 1 for the
+    header; none for a file that cannot be opened at all.
+    """
+
+    def __init__(self, file: str | os.PathLike, message: str, code: str = "not-a-snapshot",
+                 line: int | None = 1):
+        super().__init__(message, file=str(file), line=line, code=code)
 
 
 @dataclass(frozen=True)
@@ -221,12 +226,13 @@ def _read_bytes(path: str | os.PathLike) -> bytes:
         raw = p.read_bytes()
     except FileNotFoundError:
         raise SnapshotError(path, "no such file; check the path (snapshots are written where "
-                                  "the recorder or `trial --snapshots` was told)", code="snapshot-missing") from None
+                                  "the recorder or `trial --snapshots` was told)", code="snapshot-missing", line=None) from None
     except IsADirectoryError:
         raise SnapshotError(path, "is a folder, not a snapshot file; pass one .snap.jsonl.gz file",
-                            code="snapshot-missing") from None
+                            code="snapshot-missing", line=None) from None
     except OSError as exc:
-        raise SnapshotError(path, f"cannot read the file: {exc.strerror or exc}", code="snapshot-missing") from None
+        raise SnapshotError(path, f"cannot read the file: {exc.strerror or exc}", code="snapshot-missing",
+                            line=None) from None
     if not raw:
         raise SnapshotError(path, "not a snapshot: the file is empty")
     return raw
@@ -288,17 +294,34 @@ def _parse_header(name: str, line: bytes) -> tuple[dict[str, Any], list[Node]]:
                                   "that wrote it", code="snapshot-version")
     try:
         nodes = [_parse_node(i, n) for i, n in enumerate(header["tree"]["nodes"])]
-        for node in nodes:
-            if any(not 0 <= c < len(nodes) for c in node.children):
-                raise ValueError("child id out of range")
         if not nodes:
             raise ValueError("no nodes")
+        check_tree_shape(nodes)
         if not isinstance(header.get("sources", {}), dict) or not isinstance(header.get("meta", {}), dict):
             raise ValueError("sources and meta must be objects")
     except (KeyError, TypeError, ValueError) as exc:
         raise SnapshotError(name, f"the snapshot header is malformed ({exc}); the file was not "
                                   "written by this recorder or was edited", code="snapshot-header") from None
     return header, nodes
+
+
+def check_tree_shape(nodes: list[Node]) -> None:
+    """Raise ValueError unless ``nodes`` (ids in pre-order, as the recorder writes them) form
+    one tree rooted at node 0: every child id lies after its parent's and below the node
+    count, and every node but the root has exactly one parent. That rules out cycles and
+    shared children, which would send any walk of the tree round for ever."""
+    parent: dict[int, int] = {}
+    for node in nodes:
+        for c in node.children:
+            if not node.id < c < len(nodes):
+                raise ValueError(f"node {node.id} lists child {c}, which is not a later node id "
+                                 f"(a cycle, or an id out of range)")
+            if c in parent:
+                raise ValueError(f"node {c} is a child of both node {parent[c]} and node {node.id}")
+            parent[c] = node.id
+    orphans = [n.id for n in nodes[1:] if n.id not in parent]
+    if orphans:
+        raise ValueError(f"node {orphans[0]} has no parent")
 
 
 def _parse_node(i: int, n: dict[str, Any]) -> Node:

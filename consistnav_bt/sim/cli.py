@@ -17,6 +17,7 @@ Episodes are sampled with ``--episode-seed`` (default 0); the trial runner deriv
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -25,6 +26,7 @@ import numpy as np
 import yaml
 
 from consistnav_bt.errors import InputError
+from consistnav_bt.outputs import check_output
 
 
 def register(subparsers) -> None:
@@ -54,8 +56,8 @@ def register(subparsers) -> None:
     scene_args(render)
     render.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "THETA_DEG"),
                         help="camera pose instead of the episode start (theta in degrees)")
-    render.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"),
-                        help="image size (default 320 240)")
+    render.add_argument("--size", type=_image_side, nargs=2, default=(320, 240), metavar=("W", "H"),
+                        help="image size, each side 16..2048 (default 320 240)")
     render.set_defaults(func=cmd_render)
 
     check = sub.add_parser("check", help="load a spec (or generate a scene) and report problems")
@@ -141,10 +143,8 @@ def _episode(spec, args, n, targets, protocol):
 def _check_out(out: str) -> Path:
     p = Path(out)
     if p.suffix.lower() != ".png":
-        raise InputError(f"the output must be a .png file, got '{out}'", code="usage")
-    if not p.parent.exists():
-        raise InputError(f"the output folder '{p.parent}' does not exist", code="no-file")
-    return p
+        raise InputError(f"the output must be a .png file, got '{out}'", out, code="bad-out")
+    return check_output(p)
 
 
 def cmd_show(args) -> int:
@@ -175,6 +175,17 @@ def seg_colors(seg: np.ndarray) -> np.ndarray:
     return rgb.astype(np.uint8)
 
 
+def _image_side(text: str) -> int:
+    """``--size`` W and H: an integer in 16..2048 (else a usage error, exit 2)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 16 <= v <= 2048:
+        raise argparse.ArgumentTypeError(f"width and height must be 16..2048, got {v}")
+    return v
+
+
 def cmd_render(args) -> int:
     import matplotlib
 
@@ -186,8 +197,6 @@ def cmd_render(args) -> int:
 
     out = _check_out(args.out)
     w, h = args.size
-    if not (16 <= w <= 2048 and 16 <= h <= 2048):
-        raise InputError(f"--size {w} {h}: width and height must be 16..2048", code="usage")
     spec, n, targets, protocol = load_scene(args)
     if args.pose is not None:
         pose = (args.pose[0], args.pose[1], math.radians(args.pose[2]))

@@ -26,6 +26,7 @@ import yaml
 
 from consistnav_bt import paths
 from consistnav_bt.errors import ConsistNavError
+from consistnav_bt.outputs import check_output, write_output
 from consistnav_bt.tree import display
 from consistnav_bt.tree.compiler import compile_file
 from consistnav_bt.tree.diagnostics import TreeError
@@ -125,13 +126,10 @@ def _emit(args, text: str, dot_text: str | None = None) -> int:
         if not args.output:
             print("consistnav-bt: --format png needs -o OUT", file=sys.stderr)
             return 2
-        display.render_png(dot_text or text, args.output)
+        display.render_png(dot_text or text, str(check_output(args.output)))
         return 0
     if args.output:
-        try:
-            Path(args.output).write_text(text)
-        except OSError as exc:
-            raise ConsistNavError(f"cannot write {args.output}: {exc.strerror}") from None
+        write_output(args.output, text)
     else:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
     return 0
@@ -165,7 +163,7 @@ def cmd_schema(args) -> int:
         print(str(d), file=sys.stderr)
     text = json.dumps(build_schema(registry), indent=2) + "\n"
     if args.output:
-        Path(args.output).write_text(text)
+        write_output(args.output, text)
     else:
         sys.stdout.write(text)
     return 1 if any(d.is_error for d in registry.problems) else 0
