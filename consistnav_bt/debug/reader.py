@@ -328,6 +328,8 @@ def _parse_node(i: int, n: dict[str, Any]) -> Node:
     if n["id"] != i:
         raise ValueError(f"node {i} has id {n['id']}")
     source = n.get("source")
+    if source is not None and not (isinstance(source, list) and len(source) == 3):
+        raise ValueError(f"node {i} has source {source!r}, not [file, line, col]")
     return Node(id=i, name=str(n["name"]), type=str(n.get("type", "")), cls=str(n.get("class", "")),
                 kind=str(n.get("kind", "behaviour")),
                 source=(str(source[0]), int(source[1]), int(source[2])) if source else None,
