@@ -48,8 +48,8 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import dataclass, field, fields, replace
-from typing import Any, Mapping
+from dataclasses import MISSING, dataclass, field, fields, replace
+from typing import Any, Mapping, NamedTuple
 
 from consistnav_bt.errors import InputError
 
@@ -80,32 +80,155 @@ class NoiseConfigError(InputError):
         super().__init__(message, file=file, code="perception")
 
 
-# (low, high) inclusive bounds of each numeric knob; None means unbounded.
-_BOUNDS: dict[str, tuple[float | None, float | None]] = {
-    "miss_rate": (0.0, 1.0),
-    "near_range": (0.0, None),
-    "far_range": (0.0, None),
-    "far_miss": (0.0, 1.0),
-    "min_area_frac": (0.0, 1.0),
-    "full_area_frac": (0.0, 1.0),
-    "occlusion_miss": (0.0, 1.0),
-    "truncation_miss": (0.0, 1.0),
-    "confusion_rate": (0.0, 1.0),
-    "confusion_score": (0.0, 1.0),
-    "false_positive_rate": (0.0, 1.0),
-    "fp_score_min": (0.0, 1.0),
-    "fp_score_max": (0.0, 1.0),
-    "score_max": (0.0, 1.0),
-    "score_decay": (0.0, None),
-    "score_noise": (0.0, 1.0),
-    "occlusion_score": (0.0, 1.0),
-    "truncation_score": (0.0, 1.0),
-    "itm_target": (0.0, 1.0),
-    "itm_lookalike": (0.0, 1.0),
-    "itm_other": (0.0, 1.0),
-    "itm_noise": (0.0, 1.0),
-    "frame_itm_background": (0.0, 1.0),
-}
+@dataclass(frozen=True)
+class Knob:
+    """One knob of :class:`NoiseModel`: its inclusive range and what it means.
+
+    ``low``/``high`` None mean unbounded; ``kind`` is ``"number"`` or ``"confusions"``
+    (the ``{true: {label: p}}`` rows). The default is the :class:`NoiseModel` field's.
+    """
+
+    name: str
+    low: float | None
+    high: float | None
+    meaning: str
+    kind: str = "number"
+
+
+#: Every knob a suite's ``perception:`` may set, in :class:`NoiseModel`'s field order: the
+#: one table :meth:`NoiseModel.problem`, :func:`knob_problems`, the suite checks and
+#: docs/stack.md's table follow.
+KNOBS: dict[str, Knob] = {k.name: k for k in (
+    Knob("miss_rate", 0.0, 1.0, "per-frame miss probability of a clear, near, large object"),
+    Knob("near_range", 0.0, None, "m; recall and score are flat up to here"),
+    Knob("far_range", 0.0, None, "m; where the distance factor bottoms out"),
+    Knob("far_miss", 0.0, 1.0, "extra miss share at far_range"),
+    Knob("min_area_frac", 0.0, 1.0, "visible-area share of the image below which nothing is detected"),
+    Knob("full_area_frac", 0.0, 1.0, "visible-area share at which recall saturates"),
+    Knob("occlusion_miss", 0.0, 1.0, "miss share added by full occlusion"),
+    Knob("truncation_miss", 0.0, 1.0, "miss share added when the mask touches the border"),
+    Knob("confusion_rate", 0.0, 1.0, "P(labelled as another member of its look-alike group)"),
+    Knob("confusion_score", 0.0, 1.0, "score multiplier of a confused label"),
+    Knob("confusions", None, None, "explicit rows {true: {label: p}} overriding confusion_rate",
+         kind="confusions"),
+    Knob("false_positive_rate", 0.0, 1.0, "per-frame probability of a hallucinated target"),
+    Knob("fp_score_min", 0.0, 1.0, "lowest false-positive score"),
+    Knob("fp_score_max", 0.0, 1.0, "highest false-positive score"),
+    Knob("score_max", 0.0, 1.0, "score of a perfect view"),
+    Knob("score_decay", 0.0, None, "per metre beyond near_range (exponential)"),
+    Knob("score_noise", 0.0, 1.0, "std of per-frame score noise"),
+    Knob("occlusion_score", 0.0, 1.0, "score share lost at full occlusion"),
+    Knob("truncation_score", 0.0, 1.0, "score multiplier when truncated"),
+    Knob("itm_target", 0.0, 1.0, "mean ITM of the true target"),
+    Knob("itm_lookalike", 0.0, 1.0, "mean ITM of a look-alike of the target"),
+    Knob("itm_other", 0.0, 1.0, "mean ITM of anything else (and of false positives)"),
+    Knob("itm_noise", 0.0, 1.0, "std of ITM noise"),
+    Knob("frame_itm_background", 0.0, 1.0, "whole-frame ITM with nothing relevant in view"),
+)}
+
+#: Pairs of knobs that must be ordered: ``(lower, upper, strictly)``.
+ORDERED_KNOBS: tuple[tuple[str, str, bool], ...] = (
+    ("near_range", "far_range", True),
+    ("min_area_frac", "full_area_frac", True),
+    ("fp_score_min", "fp_score_max", False),
+)
+
+class Problem(NamedTuple):
+    """One problem of a ``perception:`` mapping: where it is and what it is.
+
+    ``path`` is the keys under ``perception:`` (``("miss_rate",)``); ``at_key`` says the
+    problem is the key itself (an unknown name), not its value.
+    """
+
+    path: tuple
+    message: str
+    at_key: bool = False
+
+
+def knob_problems(mapping: Any, base: "NoiseModel | None" = None) -> list[Problem]:
+    """Every problem of a ``perception:`` mapping over ``base`` (default the defaults).
+
+    Each item is a :class:`Problem`: ``path`` the keys under ``perception:`` it is at
+    (``("miss_rate",)``, ``("confusions", "sofa", "bed")``), the message, and whether it is
+    about the key (an unknown name) or the value. Every knob is checked on its
+    own; an ordering (``far_range > near_range``) only when both of its knobs are valid, at
+    the knob the mapping sets.
+
+    >>> [p.message for p in knob_problems({"miss_ratez": 0.1, "miss_rate": 5})]
+    ["perception: unknown knob 'miss_ratez'; did you mean 'miss_rate'?", 'perception.miss_rate: 5 is above the maximum 1.0']
+    """
+    if not isinstance(mapping, Mapping):
+        return [Problem((), f"perception: expected a mapping of knobs, got {mapping!r}")]
+    out: list[Problem] = []
+    for key in mapping:
+        if key not in KNOBS:
+            out.append(Problem((key,), f"perception: unknown knob {key!r}{_suggest(str(key), KNOBS)}",
+                               at_key=True))
+    values = {f.name: getattr(base, f.name) for f in fields(NoiseModel)} if base is not None \
+        else {name: _DEFAULTS[name] for name in KNOBS}
+    values.update({k: v for k, v in mapping.items() if k in KNOBS})
+    return out + _value_problems(values, written=set(mapping))
+
+
+def _value_problems(values: Mapping[str, Any], written: set) -> list[Problem]:
+    out: list[Problem] = []
+    bad: set[str] = set()
+    for name, knob in KNOBS.items():
+        found = _confusion_problems(values[name]) if knob.kind == "confusions" \
+            else _number_problems(name, values[name], knob)
+        if found:
+            bad.add(name)
+            out += found
+    for lower, upper, strictly in ORDERED_KNOBS:
+        if lower in bad or upper in bad:
+            continue
+        lo, hi = values[lower], values[upper]
+        if (hi <= lo) if strictly else (hi < lo):
+            at = lower if lower in written and upper not in written else upper
+            relation = "greater than" if strictly else "at least"
+            out.append(Problem((at,), f"perception.{upper}: {hi!r} must be {relation} {lower} {lo!r}"))
+    return out
+
+
+def _number_problems(name: str, value: Any, knob: Knob) -> list[Problem]:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return [Problem((name,), f"perception.{name}: expected a number, got {value!r}")]
+    if not math.isfinite(value):
+        return [Problem((name,), f"perception.{name}: {value!r} is not a finite number")]
+    if knob.low is not None and value < knob.low:
+        return [Problem((name,), f"perception.{name}: {value!r} is below the minimum {knob.low}")]
+    if knob.high is not None and value > knob.high:
+        return [Problem((name,), f"perception.{name}: {value!r} is above the maximum {knob.high}")]
+    return []
+
+
+def _confusion_problems(confusions: Any) -> list[Problem]:
+    if not isinstance(confusions, Mapping):
+        return [Problem(("confusions",), f"perception.confusions: expected a mapping {{true: {{label: p}}}}, "
+                                  f"got {confusions!r}")]
+    out: list[Problem] = []
+    for true, row in confusions.items():
+        where, path = f"perception.confusions.{true}", ("confusions", true)
+        if true not in CATEGORIES:
+            out.append(Problem(path, f"{where}: unknown category{_suggest(str(true), CATEGORIES)}",
+                               at_key=True))
+            continue
+        if not isinstance(row, Mapping):
+            out.append(Problem(path, f"{where}: expected a mapping {{label: p}}, got {row!r}"))
+            continue
+        row_ok = True
+        for label, p in row.items():
+            if label not in CATEGORIES:
+                out.append(Problem(path + (label,), f"{where}.{label}: unknown category"
+                                                    f"{_suggest(str(label), CATEGORIES)}", at_key=True))
+                row_ok = False
+            elif isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
+                out.append(Problem(path + (label,), f"{where}.{label}: expected a probability in "
+                                                    f"[0, 1], got {p!r}"))
+                row_ok = False
+        if row_ok and sum(row.values()) > 1.0 + 1e-9:
+            out.append(Problem(path, f"{where}: probabilities sum to {sum(row.values()):.3f} > 1"))
+    return out
 
 
 @dataclass(frozen=True)
@@ -180,42 +303,9 @@ class NoiseModel:
 
     # -- validation -----------------------------------------------------------------------
     def problem(self) -> str | None:
-        """The first thing wrong with these knobs, as one line, or None."""
-        for name, (lo, hi) in _BOUNDS.items():
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                return f"perception.{name}: expected a number, got {value!r}"
-            if not math.isfinite(value):
-                return f"perception.{name}: {value!r} is not a finite number"
-            if lo is not None and value < lo:
-                return f"perception.{name}: {value!r} is below the minimum {lo}"
-            if hi is not None and value > hi:
-                return f"perception.{name}: {value!r} is above the maximum {hi}"
-        if self.far_range <= self.near_range:
-            return (f"perception.far_range: {self.far_range!r} must be greater than "
-                    f"near_range {self.near_range!r}")
-        if self.full_area_frac <= self.min_area_frac:
-            return (f"perception.full_area_frac: {self.full_area_frac!r} must be greater than "
-                    f"min_area_frac {self.min_area_frac!r}")
-        if self.fp_score_max < self.fp_score_min:
-            return (f"perception.fp_score_max: {self.fp_score_max!r} is below "
-                    f"fp_score_min {self.fp_score_min!r}")
-        if not isinstance(self.confusions, Mapping):
-            return f"perception.confusions: expected a mapping {{true: {{label: p}}}}, got {self.confusions!r}"
-        for true, row in self.confusions.items():
-            where = f"perception.confusions.{true}"
-            if true not in CATEGORIES:
-                return f"{where}: unknown category{_suggest(str(true), CATEGORIES)}"
-            if not isinstance(row, Mapping):
-                return f"{where}: expected a mapping {{label: p}}, got {row!r}"
-            for label, p in row.items():
-                if label not in CATEGORIES:
-                    return f"{where}.{label}: unknown category{_suggest(str(label), CATEGORIES)}"
-                if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
-                    return f"{where}.{label}: expected a probability in [0, 1], got {p!r}"
-            if sum(row.values()) > 1.0 + 1e-9:
-                return f"{where}: probabilities sum to {sum(row.values()):.3f} > 1"
-        return None
+        """The first thing wrong with these knobs, as one line, or None (see :data:`KNOBS`)."""
+        found = _value_problems({f.name: getattr(self, f.name) for f in fields(self)}, written=set())
+        return found[0][1] if found else None
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None, file: str | None = None,
@@ -223,21 +313,16 @@ class NoiseModel:
         """The defaults (or ``base``) overridden by a suite's ``perception:`` mapping.
 
         Raises :class:`NoiseConfigError` with one line naming the knob, e.g.
-        ``perception: unknown knob 'mis_rate'; did you mean 'miss_rate'?``.
+        ``perception: unknown knob 'mis_rate'; did you mean 'miss_rate'?`` (the first of
+        :func:`knob_problems`; a suite reports all of them, each at its place).
         """
         base = base or cls()
         if mapping is None:
             return base
-        if not isinstance(mapping, Mapping):
-            raise NoiseConfigError(f"perception: expected a mapping of knobs, got {mapping!r}", file)
-        known = [f.name for f in fields(cls)]
-        for key in mapping:
-            if key not in known:
-                raise NoiseConfigError(f"perception: unknown knob {key!r}{_suggest(str(key), known)}", file)
-        try:
-            return replace(base, **dict(mapping))
-        except NoiseConfigError as exc:
-            raise NoiseConfigError(exc.message, file) from None
+        found = knob_problems(mapping, base)
+        if found:
+            raise NoiseConfigError(found[0][1], file)
+        return replace(base, **dict(mapping))
 
     def as_dict(self) -> dict[str, Any]:
         """Every knob and its value (for docs, result records and snapshots)."""
@@ -297,3 +382,7 @@ class NoiseModel:
 def _suggest(word: str, options) -> str:
     close = difflib.get_close_matches(word, list(options), n=1)
     return f"; did you mean {close[0]!r}?" if close else ""
+
+
+_DEFAULTS: dict[str, Any] = {f.name: f.default if f.default_factory is MISSING else f.default_factory()
+                             for f in fields(NoiseModel)}

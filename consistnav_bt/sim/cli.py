@@ -22,7 +22,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from consistnav_bt.errors import InputError
 
@@ -72,18 +71,18 @@ def _usage(parser) -> int:
 
 
 def _read_suite(path: str) -> dict:
-    """The minimal suite reading this command needs (the trial engine owns the full format)."""
+    """The minimal suite reading this command needs (the trial engine owns the full format),
+    through the bounded positioned reader (:mod:`consistnav_bt.yaml_source`)."""
     from consistnav_bt import paths
+    from consistnav_bt.diagnostics import DiagnosticInputError, Diagnostics
+    from consistnav_bt.yaml_source import SUITE_CODES, parse, read_source
 
     p = paths.find_suite(path)
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"cannot read suite: {exc.strerror or exc}", path, code="no-file") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"YAML syntax: {getattr(exc, 'problem', exc)}", str(p), mark.line + 1 if mark else None,
-                         mark.column + 1 if mark else None, "yaml") from None
+    diags = Diagnostics(DiagnosticInputError)
+    text = read_source(p, str(p), diags, "no-file", codes=SUITE_CODES, what="suite file")
+    doc = parse(text, str(p), diags, codes=SUITE_CODES) if text is not None else None
+    diags.raise_if_errors()
+    data = doc.plain() if doc is not None else None
     if not isinstance(data, dict) or "scenes" not in data:
         raise InputError("a suite needs a 'scenes:' block", str(p), code="bad-suite")
     data["_path"] = p

@@ -18,13 +18,19 @@ Habitat ObjectNav conventions (DESIGN.md, "The simulated task"):
 
 Starts are drawn on the largest connected free region, at least ``min_start_distance``
 (geodesic) from the nearest view point when the target is reachable, with a uniform
-heading. Target categories cycle through those present in the scene (after the
-``targets`` filter) in a seeded order, so a scene's episodes cover its categories evenly.
-A scene with none of the requested categories yields no episodes.
+heading. If no start is that far, the farthest one is used, unless the suite's
+``protocol:`` sets ``min_start_distance`` itself: then it is an error
+(:class:`StartDistanceError`), not a silent fallback. Target categories cycle through
+those present in the scene (after the ``targets`` filter) in a seeded order, so a scene's
+episodes cover its categories evenly. A scene with none of the requested categories
+yields no episodes.
+
+A suite's ``protocol:`` keys, their defaults and ranges are :data:`PROTOCOL`.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 import zlib
 from dataclasses import dataclass, field
@@ -38,14 +44,91 @@ from consistnav_bt.sim.objects import TARGETS
 from consistnav_bt.sim.spec import SceneSpec
 from consistnav_bt.sim.types import AGENT_RADIUS_M, CAMERA_HEIGHT_M, MAX_STEPS, SUCCESS_DISTANCE_M
 
-#: Protocol keys this module reads (others, e.g. ``odometry_noise``, belong to the runner).
-DEFAULT_PROTOCOL: dict = {
-    "success_distance": SUCCESS_DISTANCE_M,   # m, STOP this close to a view point succeeds
-    "max_steps": MAX_STEPS,                   # step budget, copied into each episode
-    "view_radius": 1.0,                       # m, view points lie this close to the footprint
-    "min_start_distance": 1.0,                # m, geodesic from start to the nearest view point
-    "agent_radius": AGENT_RADIUS_M,           # m, inflation of the ground-truth grid
-}
+#: The largest distance a protocol key may name (m): no scene is larger than this a side
+#: (:data:`~consistnav_bt.sim.spec.MAX_SCENE_SIDE`).
+MAX_DISTANCE_M = 50.0
+
+
+@dataclass(frozen=True)
+class ProtocolKey:
+    """One key of a suite's ``protocol:``: its default, its range and who reads it.
+
+    Attributes:
+        name: the key.
+        default: its value when the suite does not set it.
+        low, high: the inclusive range; ``low_open`` makes ``low`` itself invalid (> low).
+        integer: the value must be a whole number.
+        reader: the module that reads it (``episodes``: this one; ``world``: the pybullet
+            world, through the trial worker).
+        meaning: one line for the docs and the messages.
+    """
+
+    name: str
+    default: float
+    low: float
+    high: float
+    integer: bool = False
+    low_open: bool = False
+    reader: str = "episodes"
+    meaning: str = ""
+
+    def problem(self, v) -> str | None:
+        """What is wrong with ``v`` for this key, or None."""
+        kind = "an integer" if self.integer else "a number"
+        rng = f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or (self.integer and not float(v).is_integer()):
+            return f"protocol '{self.name}' must be {kind} in {rng}, got {v!r}"
+        if v < self.low or (self.low_open and v == self.low) or v > self.high:
+            return f"protocol '{self.name}' must be {kind} in {rng}, got {v!r} ({self.meaning})"
+        return None
+
+
+#: Every key a suite's ``protocol:`` may set (docs/scenes.md's table). One source of truth
+#: for :func:`check_protocol`, the suite checks and the docs.
+PROTOCOL: dict[str, ProtocolKey] = {k.name: k for k in (
+    ProtocolKey("success_distance", SUCCESS_DISTANCE_M, 0.0, MAX_DISTANCE_M, low_open=True,
+                meaning="m, STOP this close to a view point succeeds"),
+    ProtocolKey("max_steps", MAX_STEPS, 1, 1_000_000, integer=True,
+                meaning="step budget, copied into each episode"),
+    ProtocolKey("view_radius", 1.0, 0.0, MAX_DISTANCE_M, low_open=True,
+                meaning="m, view points lie this close to the footprint"),
+    ProtocolKey("min_start_distance", 1.0, 0.0, MAX_DISTANCE_M,
+                meaning="m, geodesic from the start to the nearest view point"),
+    ProtocolKey("agent_radius", AGENT_RADIUS_M, 0.0, 1.0, low_open=True,
+                meaning="m, inflation of the ground-truth grid"),
+    ProtocolKey("odometry_noise", 0.0, 0.0, 1.0, reader="world",
+                meaning="relative std of the dead-reckoned pose, 0 = exact"),
+)}
+
+#: Protocol keys this module reads, and their defaults (``odometry_noise`` is the world's).
+DEFAULT_PROTOCOL: dict = {k.name: k.default for k in PROTOCOL.values() if k.reader == "episodes"}
+
+
+class StartDistanceError(InputError):
+    """A suite's ``protocol.min_start_distance`` that a scene cannot meet (``bad-protocol``)."""
+
+    def __init__(self, message: str):
+        super().__init__(message, code="bad-protocol")
+
+
+def protocol_problems(protocol: dict | None) -> list[tuple[str, str]]:
+    """Every problem of a ``protocol:`` mapping, as ``(key, message)``; ``[]`` when valid.
+
+    An unknown key is a problem too (with a did-you-mean), so a typo is not silently ignored.
+    """
+    out: list[tuple[str, str]] = []
+    for key, v in (protocol or {}).items():
+        spec = PROTOCOL.get(key)
+        if spec is None:
+            close = difflib.get_close_matches(str(key), list(PROTOCOL), n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            out.append((key, f"unknown protocol key '{key}'; {hint}known keys: {', '.join(PROTOCOL)}"))
+            continue
+        problem = spec.problem(v)
+        if problem is not None:
+            out.append((key, problem))
+    return out
 
 
 @dataclass
@@ -93,16 +176,19 @@ class EpisodeSpec:
 
 
 def check_protocol(protocol: dict | None) -> dict:
-    """:data:`DEFAULT_PROTOCOL` with the overrides this module reads, checked."""
+    """:data:`DEFAULT_PROTOCOL` with the overrides this module reads, checked.
+
+    Keys of :data:`PROTOCOL` read elsewhere (``odometry_noise``) are checked and left out;
+    other keys are left to the caller (a suite reports them, see :func:`protocol_problems`).
+    """
     p = dict(DEFAULT_PROTOCOL)
+    known = {k: v for k, v in (protocol or {}).items() if k in PROTOCOL}
+    problems = protocol_problems(known)
+    if problems:
+        raise InputError(problems[0][1], code="bad-protocol")
     for key in DEFAULT_PROTOCOL:
-        if protocol and key in protocol:
-            v = protocol[key]
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise InputError(f"protocol '{key}' must be a non-negative number, got {v!r}", code="bad-protocol")
-            p[key] = int(v) if key == "max_steps" else float(v)
-    if p["agent_radius"] <= 0 or p["view_radius"] <= 0:
-        raise InputError("protocol 'agent_radius' and 'view_radius' must be > 0", code="bad-protocol")
+        if key in known:
+            p[key] = int(known[key]) if key == "max_steps" else float(known[key])
     return p
 
 
@@ -176,10 +262,17 @@ def make_episode(spec: SceneSpec, grid: NavGrid, target: str, start, episode_id:
 
 def sample_episodes(spec: SceneSpec, n: int, seed: int, targets=None, protocol: dict | None = None
                     ) -> list[EpisodeSpec]:
-    """``n`` episodes in ``spec``, deterministic for ``(spec, seed)`` (see the module docstring)."""
+    """``n`` episodes in ``spec``, deterministic for ``(spec, seed)`` (see the module docstring).
+
+    When no start of the largest free region is ``min_start_distance`` from a reachable
+    target's view points, the farthest start is used; but when ``protocol`` *sets*
+    ``min_start_distance``, that is a :class:`StartDistanceError` (the suite asked for a
+    distance the scene cannot give, and silently ignoring it would change the task).
+    """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise InputError(f"episodes per scene must be a non-negative integer, got {n!r}", code="bad-episodes")
     p = check_protocol(protocol)
+    strict = bool(protocol) and "min_start_distance" in protocol
     wanted = list(TARGETS) if targets is None else list(targets)
     unknown = [t for t in wanted if t not in TARGETS]
     if unknown:
@@ -211,6 +304,12 @@ def sample_episodes(spec: SceneSpec, n: int, seed: int, targets=None, protocol: 
         ok = np.nonzero(np.isfinite(d) & (d >= p["min_start_distance"]))[0]
         if len(ok) == 0:
             ok = np.nonzero(np.isfinite(d))[0]
+            if strict and len(ok):
+                raise StartDistanceError(
+                    f"protocol 'min_start_distance' {p['min_start_distance']:g} m cannot be met in scene "
+                    f"'{spec.name}': the farthest start is {float(d[ok].max()):.2f} m (geodesic) from a "
+                    f"view point of '{target}'; lower it, or leave it out for the default "
+                    f"{DEFAULT_PROTOCOL['min_start_distance']:g} m (which falls back to the farthest start)")
         pick = int(ok[rng.integers(len(ok))]) if len(ok) else int(rng.integers(len(cand_i)))
         xy = grid.xy(cand_i[pick], cand_j[pick])
         theta = float(rng.uniform(-math.pi, math.pi))

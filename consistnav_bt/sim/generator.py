@@ -27,6 +27,7 @@ params give the same scene, and so the same :meth:`SceneSpec.hash`, on every mac
 
 from __future__ import annotations
 
+import difflib
 import math
 import random
 from dataclasses import dataclass
@@ -60,34 +61,64 @@ def _snap(v: float, step: float = _SNAP) -> float:
     return round(round(v / step) * step, 6)
 
 
-def check_params(params: dict) -> dict:
-    """Defaults filled in and every value checked; raises :class:`InputError` on a bad one."""
-    unknown = sorted(set(params) - set(DEFAULT_PARAMS))
-    if unknown:
-        raise InputError(f"unknown apartment generator param '{unknown[0]}'; known params: "
-                         f"{', '.join(DEFAULT_PARAMS)}", code="bad-param")
-    p = {**DEFAULT_PARAMS, **params}
+#: ``param -> (low, high, integer)``: the inclusive range of each numeric param (one source
+#: of truth for :func:`param_problems`, the suite checks and docs/scenes.md's table).
+PARAM_RANGES: dict[str, tuple[float, float, bool]] = {
+    "n_rooms": (1, 8, True),
+    "min_room_side": (1.2, 6.0, False),
+    "furniture_density": (0.0, 1.0, False),
+    "distractor_rate": (0.0, 1.0, False),
+    "extra_door_rate": (0.0, 1.0, False),
+    "door_width": (0.45, 2.0, False),
+    "clearance": (0.37, 2.0, False),
+    "wall_height": (1.5, 5.0, False),
+    "wall_thickness": (0.02, 0.5, False),
+}
 
-    def num(key, lo, hi, integer=False):
-        v = p[key]
+#: The range of each side of ``size_range`` (metres).
+SIZE_RANGE_LIMITS = (2.0, 40.0)
+
+
+def param_problems(params: dict) -> list[tuple[str, str]]:
+    """Every problem of a ``params`` mapping, as ``(param, message)``; ``[]`` when it is valid.
+
+    Each param is checked on its own (an unknown name, a value out of its range), so a
+    suite can report all of them at once, each at its own key.
+    """
+    out: list[tuple[str, str]] = []
+    for key in params:
+        if key not in DEFAULT_PARAMS:
+            close = difflib.get_close_matches(str(key), list(DEFAULT_PARAMS), n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            out.append((key, f"unknown apartment generator param '{key}'; {hint}known params: "
+                             f"{', '.join(DEFAULT_PARAMS)}"))
+    for key, (lo, hi, integer) in PARAM_RANGES.items():
+        if key not in params:
+            continue
+        v = params[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not float(v).is_integer()) \
                 or not math.isfinite(v) or not lo <= v <= hi:
             kind = "an integer" if integer else "a number"
-            raise InputError(f"apartment param '{key}' must be {kind} in [{lo}, {hi}], got {v!r}", code="bad-param")
-        return int(v) if integer else float(v)
+            out.append((key, f"apartment param '{key}' must be {kind} in [{lo}, {hi}], got {v!r}"))
+    if "size_range" in params:
+        sr = params["size_range"]
+        lo, hi = SIZE_RANGE_LIMITS
+        if not isinstance(sr, (list, tuple)) or len(sr) != 2 or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in sr) \
+                or not lo <= sr[0] <= sr[1] <= hi:
+            out.append(("size_range", f"apartment param 'size_range' must be [min, max] metres with "
+                                      f"{lo:g} <= min <= max <= {hi:g}, got {sr!r}"))
+    return out
 
-    out = {"n_rooms": num("n_rooms", 1, 8, integer=True)}
-    for key, lo, hi in (("min_room_side", 1.2, 6.0), ("furniture_density", 0.0, 1.0), ("distractor_rate", 0.0, 1.0),
-                        ("extra_door_rate", 0.0, 1.0), ("door_width", 0.45, 2.0), ("clearance", 0.37, 2.0),
-                        ("wall_height", 1.5, 5.0), ("wall_thickness", 0.02, 0.5)):
-        out[key] = num(key, lo, hi)
-    sr = p["size_range"]
-    if not isinstance(sr, (list, tuple)) or len(sr) != 2 or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in sr) \
-            or not 2.0 <= sr[0] <= sr[1] <= 40.0:
-        raise InputError(f"apartment param 'size_range' must be [min, max] metres with 2 <= min <= max <= 40, "
-                         f"got {sr!r}", code="bad-param")
-    out["size_range"] = [float(sr[0]), float(sr[1])]
+
+def check_params(params: dict) -> dict:
+    """Defaults filled in and every value checked; raises :class:`InputError` on a bad one."""
+    problems = param_problems(params)
+    if problems:
+        raise InputError(problems[0][1], code="bad-param")
+    p = {**DEFAULT_PARAMS, **params}
+    out = {key: int(p[key]) if integer else float(p[key]) for key, (_, _, integer) in PARAM_RANGES.items()}
+    out["size_range"] = [float(p["size_range"][0]), float(p["size_range"][1])]
     return out
 
 

@@ -42,7 +42,7 @@ from consistnav_bt.tree import builtins
 from consistnav_bt.tree.diagnostics import COMMAND_LINE, Diagnostics, TreeError, did_you_mean
 from consistnav_bt.tree.graph import Branch, EdgeOrigin, FORCED, TRANSITION, StateGraph, analyse
 from consistnav_bt.tree.registry import PARAM_NAME, Registry, display_path, load_registry
-from consistnav_bt.tree.source import Map, Scalar, Seq, Value, describe, parse
+from consistnav_bt.yaml_source import TREE_CODES, Map, Scalar, Seq, Value, describe, parse, read_source
 
 #: The only format version.
 VERSION = 1
@@ -183,34 +183,14 @@ def compile_text(text: str, path: str = "<inline>.yaml", base_dir: str | os.Path
 
 
 def read_text(path: Path, shown: str, diags: Diagnostics, code: str, at=(0, 0)) -> str | None:
-    """A tree file's text; a missing or unreadable file is a diagnostic (``code`` at ``at``)."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        where = at if at != (0, 0) else None
-        _add_at(diags, shown, where, code, f"no such file: {path}")
-        return None
-    except IsADirectoryError:
-        _add_at(diags, shown, at if at != (0, 0) else None, code, f"{path} is a directory, not a tree file")
-        return None
-    except OSError as exc:
-        _add_at(diags, shown, at if at != (0, 0) else None, code, f"cannot read {path}: {exc.strerror}")
-        return None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        before = data[:exc.start]
-        line = before.count(b"\n") + 1
-        col = exc.start - (before.rfind(b"\n") + 1) + 1
-        diags.add(shown, line, col, "yaml-syntax", "the file is not UTF-8 text")
-        return None
+    """A tree file's text, through the bounded reader (:func:`~consistnav_bt.yaml_source.read_source`).
 
-
-def _add_at(diags: Diagnostics, shown: str, where, code: str, message: str) -> None:
-    if where is None:
-        diags.add(shown, 0, 0, code, message)
-    else:
-        diags.add(where[0], where[1], where[2], code, message)
+    A missing, unreadable or non-regular file is ``code``, reported at ``at`` (the including
+    ``(file, line, col)``; ``(0, 0)`` for none); a file over 1 MB is ``yaml-too-large`` and
+    one that is not UTF-8 ``yaml-syntax``, both in the file itself.
+    """
+    return read_source(path, shown, diags, code, at=at if at != (0, 0) else None,
+                       codes=TREE_CODES, what="tree file")
 
 
 # -- files and scopes -------------------------------------------------------------------------

@@ -81,21 +81,52 @@ def default_sampler(suite: Suite, seed: int) -> list[tuple[str, Any, Any, list[A
 
     Uses :func:`consistnav_bt.sim.scenes_from_suite` and
     :func:`consistnav_bt.sim.episodes.sample_episodes`; each scene's sampler seed is
-    ``derive_seed(seed, "sample/" + label)``.
+    ``derive_seed(seed, "sample/" + label)``. A problem only building or sampling reveals
+    (a generator seed whose rooms cannot be connected, a ``min_start_distance`` a scene
+    cannot meet) is a ``bad-suite`` error at its place in the suite file, raised here,
+    before the first episode runs.
     """
-    from consistnav_bt.sim import scenes_from_suite
-    from consistnav_bt.sim.episodes import sample_episodes
+    from consistnav_bt.errors import InputError
+    from consistnav_bt.sim.episodes import StartDistanceError, sample_episodes
 
-    built = scenes_from_suite(suite.scenes, suite.base_dir)
     labels = scene_labels(suite)
     out = []
-    for (label, _), (spec, scene_seed) in zip(labels, built):
-        episodes = sample_episodes(spec, suite.episodes_per_scene,
-                                   derive_seed(seed, f"sample/{label}"),
-                                   targets=list(suite.targets) if suite.targets else None,
-                                   protocol=dict(suite.protocol) or None)
+    for i, (label, _) in enumerate(labels):
+        spec, scene_seed = _build_scene(suite, i)
+        try:
+            episodes = sample_episodes(spec, suite.episodes_per_scene,
+                                       derive_seed(seed, f"sample/{label}"),
+                                       targets=list(suite.targets) if suite.targets else None,
+                                       protocol=dict(suite.protocol) or None)
+        except StartDistanceError as exc:
+            raise suite.error(exc.message, "protocol", "min_start_distance") from None
+        except InputError as exc:
+            if exc.file is not None:
+                raise
+            raise suite.error(f"scene {label}: {exc.message}", *_scene_path(suite, i)) from None
         out.append((label, scene_seed, spec, list(episodes)))
     return out
+
+
+def _scene_path(suite: Suite, i: int) -> tuple:
+    """Where scene ``i`` is named in the suite: its seed, or its ``files:`` entry."""
+    return ("scenes", "seeds", i) if "generator" in suite.scenes else ("scenes", "files", i)
+
+
+def _build_scene(suite: Suite, i: int):
+    """Scene ``i`` of the suite, ``(spec, scene_seed)``; a generator failure at its seed."""
+    from consistnav_bt.errors import InputError
+    from consistnav_bt.sim import scenes_from_suite
+
+    scenes = suite.scenes
+    one = {**scenes, "seeds": [scenes["seeds"][i]]} if "generator" in scenes \
+        else {**scenes, "files": [scenes["files"][i]]}
+    try:
+        return scenes_from_suite(one, suite.base_dir, str(suite.path))[0]
+    except InputError as exc:
+        if exc.file is not None and exc.file != str(suite.path):
+            raise  # a scene spec file's own error, at its place in that file
+        raise suite.error(exc.message, *_scene_path(suite, i)) from None
 
 
 def interleave(per_scene: list[tuple[str, Any, Any, list[Any]]], seed: int,

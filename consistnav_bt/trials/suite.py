@@ -30,11 +30,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from consistnav_bt import paths
-from consistnav_bt.errors import InputError
+from consistnav_bt.diagnostics import DiagnosticInputError, Diagnostics, did_you_mean
+from consistnav_bt.perception.noise import knob_problems
+from consistnav_bt.sim.catalog import GENERATORS
+from consistnav_bt.sim.episodes import PROTOCOL, protocol_problems
+from consistnav_bt.sim.generator import DEFAULT_PARAMS, param_problems
 from consistnav_bt.sim.types import MAX_STEPS, SUCCESS_DISTANCE_M
+from consistnav_bt.yaml_source import SUITE_CODES, Map, Scalar, Seq, Value, describe, parse, read_source
 
 #: The six target categories of the task (DESIGN.md, "The simulated task").
 TARGET_CATEGORIES: tuple[str, ...] = ("chair", "bed", "plant", "toilet", "tv_monitor", "sofa")
@@ -59,6 +62,9 @@ class Suite:
         perception: noise-model overrides for the detector.
         protocol: task-protocol overrides (``max_steps``, ``success_distance``, ...).
         digest: sha256 of the file's bytes, so a resumed run can tell the suite changed.
+        positions: ``(line, col)`` of each value (``path`` of keys and list indices) and each
+            key (``path + ("<key>",)``), so a later check (the episode plan) can still point
+            at the place in the file; see :meth:`where`.
     """
 
     name: str
@@ -71,6 +77,7 @@ class Suite:
     protocol: dict[str, Any] = field(default_factory=dict)
     description: str = ""
     digest: str = ""
+    positions: dict[tuple, tuple[int, int]] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def base_dir(self) -> Path:
@@ -99,56 +106,48 @@ class Suite:
         """Episodes in the whole suite: scenes x episodes_per_scene."""
         return self.scene_count * self.episodes_per_scene
 
-
-class _Positions:
-    """Where each value of a YAML document sits: ``path tuple -> (line, col)``, 1-based."""
-
-    def __init__(self, node: yaml.Node | None):
-        self.marks: dict[tuple, tuple[int, int]] = {}
-        if node is not None:
-            self._walk(node, ())
-
-    def _walk(self, node: yaml.Node, path: tuple) -> None:
-        self.marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
-        if isinstance(node, yaml.MappingNode):
-            for key_node, value_node in node.value:
-                key = key_node.value
-                self.marks[path + (key, "<key>")] = (key_node.start_mark.line + 1,
-                                                     key_node.start_mark.column + 1)
-                self._walk(value_node, path + (key,))
-        elif isinstance(node, yaml.SequenceNode):
-            for i, item in enumerate(node.value):
-                self._walk(item, path + (i,))
-
-    def of(self, *path: Any) -> tuple[int | None, int | None]:
-        """Position of the value at ``path``, or of its nearest enclosing value."""
+    def where(self, *path: Any, key: bool = False) -> tuple[int, int]:
+        """``(line, col)`` of the value at ``path`` (of its key with ``key=True``), or of the
+        nearest enclosing value written in the file; ``(0, 0)`` for a suite built in code."""
+        if key and tuple(path) + ("<key>",) in self.positions:
+            return self.positions[tuple(path) + ("<key>",)]
         p = tuple(path)
-        while p not in self.marks and p:
+        while p not in self.positions and p:
             p = p[:-1]
-        return self.marks.get(p, (None, None))
+        return self.positions.get(p, (0, 0))
 
-    def key(self, *path: Any) -> tuple[int | None, int | None]:
-        """Position of the key at ``path`` (falls back to the value's position)."""
-        return self.marks.get(tuple(path) + ("<key>",), self.of(*path))
+    def error(self, message: str, *path: Any, key: bool = False) -> "SuiteError":
+        """A :class:`SuiteError` (``bad-suite``) at ``path`` of this suite's file."""
+        line, col = self.where(*path, key=key)
+        diags = Diagnostics(SuiteError)
+        diags.add(str(self.path), line, col, "bad-suite", message)
+        return SuiteError(diags)
 
 
-def _parse(text: str, file: str) -> tuple[Any, _Positions]:
-    """YAML text -> (plain data, positions); a syntax error becomes a positioned InputError."""
-    try:
-        loader = yaml.SafeLoader(text)
-        try:
-            node = loader.get_single_node()
-            data = loader.construct_document(node) if node is not None else None
-        finally:
-            loader.dispose()
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (None, None)
-        raise InputError(f"not valid YAML: {exc.problem or exc}", file, line, col,
-                         code="bad-suite") from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"not valid YAML: {exc}", file, code="bad-suite") from None
-    return data, _Positions(node)
+class SuiteError(DiagnosticInputError):
+    """A suite file has errors: ``str(error)`` is every one, ``FILE:LINE:COL: error[bad-suite]: ...``.
+
+    An :class:`~consistnav_bt.errors.InputError` (``file``, ``line``, ... are the first one's).
+    """
+
+
+def _positions(value: Value | None) -> dict[tuple, tuple[int, int]]:
+    """``path -> (line, col)`` of every value and key (``path + ("<key>",)``) of a document."""
+    out: dict[tuple, tuple[int, int]] = {}
+
+    def walk(v: Value, path: tuple) -> None:
+        out[path] = (v.line, v.col)
+        if isinstance(v, Map):
+            for k, item in v.pairs:
+                out[path + (k.value, "<key>")] = (k.line, k.col)
+                walk(item, path + (k.value,))
+        elif isinstance(v, Seq):
+            for i, item in enumerate(v.items):
+                walk(item, path + (i,))
+
+    if value is not None:
+        walk(value, ())
+    return out
 
 
 def _is_int(v: Any) -> bool:
@@ -159,110 +158,180 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+class _Checker:
+    """Collects every problem of one suite document (``bad-suite``), each at its place."""
+
+    def __init__(self, file: str, diags: Diagnostics):
+        self.file = file
+        self.diags = diags
+
+    def err(self, at: Value | Scalar, message: str) -> None:
+        self.diags.add(self.file, at.line, at.col, "bad-suite", message)
+
+    @staticmethod
+    def under(value: Value, path: tuple, key: bool = False) -> Value:
+        """The value at ``path`` inside ``value`` (its key with ``key=True``), or the deepest
+        enclosing one that exists."""
+        for i, step in enumerate(path):
+            if isinstance(value, Map) and step in value:
+                if key and i == len(path) - 1:
+                    return value.key(step)
+                value = value.get(step)
+            else:
+                break
+        return value
+
+    def mapping(self, doc: Map, key: str) -> Map | None:
+        """An optional mapping-valued key: the Map, None when absent or null, None + a problem
+        when it is something else."""
+        v = doc.get(key)
+        if v is None or (isinstance(v, Scalar) and v.value is None):
+            return None
+        if not isinstance(v, Map):
+            self.err(v, f"{key} must be a mapping, not {describe(v)}")
+            return None
+        return v
+
+
 def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
-    """Check a suite's YAML text and return the :class:`Suite` (see the module docstring)."""
+    """Check a suite's YAML text and return the :class:`Suite` (see the module docstring).
+
+    Raises :class:`SuiteError` with every independent problem of the file, each one line.
+    """
     file = str(file)
-    data, pos = _parse(text, file)
-
-    def fail(msg: str, *path: Any, key: bool = False) -> InputError:
-        line, col = pos.key(*path) if key else pos.of(*path)
-        return InputError(msg, file, line, col, code="bad-suite")
-
-    if not isinstance(data, dict):
-        raise fail("a suite is a mapping with version, name, scenes and episodes_per_scene")
-    for k in data:
-        if k not in TOP_LEVEL_KEYS:
-            raise fail(f"unknown key '{k}'; a suite has {', '.join(TOP_LEVEL_KEYS)}", k, key=True)
+    diags = Diagnostics(SuiteError)
+    doc = parse(text, file, diags, codes=SUITE_CODES)
+    if diags.has_errors:
+        diags.raise_if_errors()
+    c = _Checker(file, diags)
+    if not isinstance(doc, Map):
+        at = doc if doc is not None else Scalar(None, 1, 1)
+        c.err(at, "a suite is a mapping with version, name, scenes and episodes_per_scene")
+        diags.raise_if_errors()
+    for k in doc.pairs:
+        if k[0].value not in TOP_LEVEL_KEYS:
+            c.err(k[0], f"unknown key '{k[0].value}'{did_you_mean(k[0].value, TOP_LEVEL_KEYS)} "
+                        f"(a suite has {', '.join(TOP_LEVEL_KEYS)})")
     for k in ("version", "name", "scenes", "episodes_per_scene"):
-        if k not in data:
-            raise fail(f"missing required key '{k}'")
-    if data["version"] != 1:
-        raise fail(f"version must be 1, not {data['version']!r}", "version")
-    name = data["name"]
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise fail(f"name must match [a-z][a-z0-9_-]*, not {name!r}", "name")
-    description = data.get("description", "") or ""
-    if not isinstance(description, str):
-        raise fail("description must be a string", "description")
-    seed = data.get("seed", 0)
-    if not _is_int(seed) or seed < 0:
-        raise fail(f"seed must be a non-negative integer, not {seed!r}", "seed")
+        if k not in doc:
+            c.err(doc, f"missing required key '{k}'")
+    version = doc.get("version")
+    if version is not None and not (isinstance(version, Scalar) and _is_int(version.value)
+                                    and version.value == 1):
+        c.err(version, f"version must be 1, not {_shown(version)}")
+    name = doc.get("name")
+    if name is not None and not (isinstance(name, Scalar) and isinstance(name.value, str)
+                                 and _NAME.match(name.value)):
+        c.err(name, f"name must match [a-z][a-z0-9_-]*, not {_shown(name)}")
+    description = doc.get("description")
+    if description is not None and not (isinstance(description, Scalar)
+                                        and isinstance(description.value, (str, type(None)))):
+        c.err(description, "description must be a string")
+    seed = doc.get("seed")
+    if seed is not None and not (isinstance(seed, Scalar) and _is_int(seed.value) and seed.value >= 0):
+        c.err(seed, f"seed must be a non-negative integer, not {_shown(seed)}")
+    if "scenes" in doc:
+        _check_scenes(c, doc.get("scenes"), Path(file).parent)
+    eps = doc.get("episodes_per_scene")
+    if eps is not None and not (isinstance(eps, Scalar) and _is_int(eps.value) and eps.value >= 1):
+        c.err(eps, f"episodes_per_scene must be a positive integer, not {_shown(eps)}")
+    _check_targets(c, doc.get("targets"))
+    perception = c.mapping(doc, "perception")
+    if perception is not None:
+        for problem in knob_problems(perception.plain()):
+            c.err(c.under(perception, problem.path, key=problem.at_key), problem.message)
+    protocol = c.mapping(doc, "protocol")
+    if protocol is not None:
+        for key, message in protocol_problems(protocol.plain()):
+            c.err(protocol.key(key) if key not in PROTOCOL else protocol.get(key), message)
+    diags.raise_if_errors()
 
-    scenes = data["scenes"]
-    if not isinstance(scenes, dict):
-        raise fail("scenes must be a mapping with 'generator' and 'seeds', or 'files'", "scenes")
-    for k in scenes:
-        if k not in SCENES_KEYS:
-            raise fail(f"unknown key '{k}' in scenes; expected {', '.join(SCENES_KEYS)}",
-                       "scenes", k, key=True)
+    plain = doc.plain()
+    targets = plain.get("targets")
+    return Suite(name=plain["name"], path=Path(file), seed=plain.get("seed", 0) or 0,
+                 scenes=dict(plain["scenes"]), episodes_per_scene=plain["episodes_per_scene"],
+                 targets=tuple(targets) if targets is not None else None,
+                 perception=plain.get("perception") or {}, protocol=plain.get("protocol") or {},
+                 description=plain.get("description") or "",
+                 digest=hashlib.sha256(text.encode()).hexdigest(), positions=_positions(doc))
+
+
+def _shown(v: Value) -> str:
+    return repr(v.value) if isinstance(v, Scalar) else describe(v)
+
+
+def _check_scenes(c: _Checker, scenes: Value, base: Path) -> None:
+    if not isinstance(scenes, Map):
+        c.err(scenes, "scenes must be a mapping with 'generator' and 'seeds', or 'files'")
+        return
+    for k, _ in scenes.pairs:
+        if k.value not in SCENES_KEYS:
+            c.err(k, f"unknown key '{k.value}' in scenes{did_you_mean(k.value, SCENES_KEYS)} "
+                     f"(expected {', '.join(SCENES_KEYS)})")
     if ("generator" in scenes) == ("files" in scenes):
-        raise fail("scenes needs exactly one of 'generator' (with 'seeds') or 'files'", "scenes")
+        c.err(scenes, "scenes needs exactly one of 'generator' (with 'seeds') or 'files'")
+        return
     if "generator" in scenes:
-        if not isinstance(scenes["generator"], str) or not scenes["generator"]:
-            raise fail("scenes.generator must be a generator name such as 'apartment'",
-                       "scenes", "generator")
-        seeds = scenes.get("seeds")
-        if not isinstance(seeds, list) or not seeds:
-            raise fail("scenes.seeds must be a non-empty list of integers", "scenes",
-                       "seeds" if "seeds" in scenes else "generator")
-        for i, s in enumerate(seeds):
-            if not _is_int(s) or s < 0:
-                raise fail(f"scene seed {s!r} is not a non-negative integer", "scenes", "seeds", i)
-        for i, s in enumerate(seeds):
-            if s in seeds[:i]:
-                raise fail(f"scene seed {s} appears twice", "scenes", "seeds", i)
-        params = scenes.get("params", {}) or {}
-        if not isinstance(params, dict):
-            raise fail("scenes.params must be a mapping", "scenes", "params")
+        _check_generator(c, scenes)
     else:
-        if "seeds" in scenes or "params" in scenes:
-            k = "seeds" if "seeds" in scenes else "params"
-            raise fail(f"scenes.{k} goes with 'generator', not with 'files'", "scenes", k, key=True)
-        files = scenes["files"]
-        if not isinstance(files, list) or not files:
-            raise fail("scenes.files must be a non-empty list of scene spec paths", "scenes", "files")
-        base = Path(file).parent
-        for i, f in enumerate(files):
-            if not isinstance(f, str):
-                raise fail(f"scene file {f!r} is not a path", "scenes", "files", i)
-            if not _scene_file(base, f).is_file():
-                raise fail(f"scene file '{f}' not found (relative paths are resolved against "
-                           f"the suite's folder, then scenes/)", "scenes", "files", i)
+        _check_files(c, scenes, base)
 
-    eps = data["episodes_per_scene"]
-    if not _is_int(eps) or eps < 1:
-        raise fail(f"episodes_per_scene must be a positive integer, not {eps!r}",
-                   "episodes_per_scene")
 
-    targets = data.get("targets")
-    if targets is not None:
-        if not isinstance(targets, list) or not targets:
-            raise fail("targets must be a non-empty list of categories", "targets")
-        for i, t in enumerate(targets):
-            if t not in TARGET_CATEGORIES:
-                raise fail(f"unknown target category {t!r}; expected one of "
-                           f"{', '.join(TARGET_CATEGORIES)}", "targets", i)
-        targets = tuple(targets)
+def _check_generator(c: _Checker, scenes: Map) -> None:
+    gen = scenes.get("generator")
+    if not (isinstance(gen, Scalar) and isinstance(gen.value, str) and gen.value):
+        c.err(gen, "scenes.generator must be a generator name such as 'apartment'")
+    elif gen.value not in GENERATORS:
+        c.err(gen, f"unknown scene generator '{gen.value}'{did_you_mean(gen.value, GENERATORS)} "
+                   f"(known: {', '.join(GENERATORS)})")
+    seeds = scenes.get("seeds")
+    if not isinstance(seeds, Seq) or not seeds.items:
+        c.err(seeds if seeds is not None else gen, "scenes.seeds must be a non-empty list of integers")
+    else:
+        seen: dict[int, Scalar] = {}
+        for s in seeds.items:
+            if not (isinstance(s, Scalar) and _is_int(s.value) and s.value >= 0):
+                c.err(s, f"scene seed {_shown(s)} is not a non-negative integer")
+            elif s.value in seen:
+                c.err(s, f"scene seed {s.value} appears twice (first at line {seen[s.value].line})")
+            else:
+                seen[s.value] = s
+    params = scenes.get("params")
+    if params is None or (isinstance(params, Scalar) and params.value is None):
+        return
+    if not isinstance(params, Map):
+        c.err(params, f"scenes.params must be a mapping of generator params, not {describe(params)}")
+        return
+    for key, message in param_problems(params.plain()):
+        c.err(params.key(key) if key not in DEFAULT_PARAMS else params.get(key), message)
 
-    mappings = {}
-    for k in ("perception", "protocol"):
-        v = data.get(k, {}) or {}
-        if not isinstance(v, dict):
-            raise fail(f"{k} must be a mapping", k)
-        mappings[k] = v
-    proto = mappings["protocol"]
-    if "max_steps" in proto and (not _is_int(proto["max_steps"]) or proto["max_steps"] < 1):
-        raise fail(f"protocol.max_steps must be a positive integer, not {proto['max_steps']!r}",
-                   "protocol", "max_steps")
-    if "success_distance" in proto and (not _is_number(proto["success_distance"])
-                                        or proto["success_distance"] <= 0):
-        raise fail("protocol.success_distance must be a positive number of metres",
-                   "protocol", "success_distance")
 
-    return Suite(name=name, path=Path(file), seed=seed, scenes=dict(scenes),
-                 episodes_per_scene=eps, targets=targets, perception=mappings["perception"],
-                 protocol=proto, description=description,
-                 digest=hashlib.sha256(text.encode()).hexdigest())
+def _check_files(c: _Checker, scenes: Map, base: Path) -> None:
+    for k in ("seeds", "params"):
+        if k in scenes:
+            c.err(scenes.key(k), f"scenes.{k} goes with 'generator', not with 'files'")
+    files = scenes.get("files")
+    if not isinstance(files, Seq) or not files.items:
+        c.err(files, "scenes.files must be a non-empty list of scene spec paths")
+        return
+    for f in files.items:
+        if not (isinstance(f, Scalar) and isinstance(f.value, str)):
+            c.err(f, f"scene file {_shown(f)} is not a path")
+        elif not _scene_file(base, f.value).is_file():
+            c.err(f, f"scene file '{f.value}' not found (relative paths are resolved against "
+                     f"the suite's folder, then scenes/)")
+
+
+def _check_targets(c: _Checker, targets: Value | None) -> None:
+    if targets is None:
+        return
+    if not isinstance(targets, Seq) or not targets.items:
+        c.err(targets, "targets must be a non-empty list of categories")
+        return
+    for t in targets.items:
+        if not (isinstance(t, Scalar) and t.value in TARGET_CATEGORIES):
+            c.err(t, f"unknown target category {_shown(t)}; expected one of "
+                     f"{', '.join(TARGET_CATEGORIES)}")
 
 
 def _scene_file(base: Path, relative: str) -> Path:
@@ -275,9 +344,18 @@ resolve_suite_path = paths.find_suite
 
 
 def load_suite(path: str | Path) -> Suite:
-    """Read and check a suite file (a path, or a name under ``scenes/suites/``)."""
+    """Read and check a suite file (a path, or a name under ``scenes/suites/``).
+
+    The file goes through the bounded reader (:func:`~consistnav_bt.yaml_source.read_source`:
+    regular files only, at most 1 MB); raises :class:`SuiteError` with every problem.
+    """
     p = resolve_suite_path(path)
-    if not p.is_file():
-        raise InputError(f"suite '{path}' not found (give a path, or a name in scenes/suites/ "
-                         f"such as 'smoke')", str(path), code="bad-suite")
-    return suite_from_text(p.read_text(encoding="utf-8"), p)
+    diags = Diagnostics(SuiteError)
+    if not p.exists():
+        diags.add(str(path), 0, 0, "bad-suite", f"suite '{path}' not found (give a path, or a "
+                                                f"name in scenes/suites/ such as 'smoke')")
+        diags.raise_if_errors()
+    text = read_source(p, str(p), diags, codes=SUITE_CODES, what="suite file")
+    if text is None:
+        diags.raise_if_errors()
+    return suite_from_text(text, p)
