@@ -215,3 +215,32 @@ def test_detector_is_deterministic_for_a_seed():
     sb = [[(d.category, d.score, d.box) for d in b.detect(obs, CAM, "sofa")] for _ in range(200)]
     assert sa == sb
     assert run(1) == run(1)
+
+
+def test_the_knob_table_is_the_noise_models_fields_and_the_docs_table():
+    import re
+    from dataclasses import fields
+    from pathlib import Path
+
+    from consistnav_bt.perception.noise import KNOBS
+
+    assert list(KNOBS) == [f.name for f in fields(NoiseModel)]
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "stack.md").read_text()
+    table = docs.split("| knob | default | range | meaning |")[1].split("\n\n")[0]
+    rows = dict(re.findall(r"^\| `(\w+)` \| [^|]+ \| ([^|]+) \|", table, re.M))
+    assert set(rows) == set(KNOBS)
+    for name, knob in KNOBS.items():
+        if knob.kind == "number":
+            low = f"{knob.low:g}"
+            assert rows[name].startswith(f"[{low}, {knob.high:g}]" if knob.high is not None else f">= {low}"), name
+
+
+@pytest.mark.parametrize("name", ["miss_rate", "score_decay", "itm_noise"])
+def test_each_knob_range_from_the_table_is_enforced(name):
+    from consistnav_bt.perception.noise import KNOBS, knob_problems
+
+    knob = KNOBS[name]
+    assert knob_problems({name: knob.low}) == []
+    assert [p.path for p in knob_problems({name: knob.low - 0.01})] == [(name,)]
+    if knob.high is not None:
+        assert [p.path for p in knob_problems({name: knob.high + 0.01})] == [(name,)]

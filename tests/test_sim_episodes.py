@@ -116,3 +116,27 @@ def test_protocol_and_targets_are_checked():
         sample_episodes(spec, 1, 0, protocol={"success_distance": "far"})
     e = sample_episodes(spec, 1, 0, protocol={"success_distance": 0.5, "max_steps": 100, "odometry_noise": 0.1})[0]
     assert e.success_distance == 0.5 and e.max_steps == 100
+
+
+def test_the_protocol_table_is_the_docs_table_and_its_ranges_are_enforced():
+    import re
+    from pathlib import Path
+
+    from consistnav_bt.sim.episodes import PROTOCOL, protocol_problems
+
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "scenes.md").read_text()
+    table = docs.split("| key | default | range | meaning |")[1].split("\n\n")[0]
+    rows = {k: float(d) for k, d in re.findall(r"^\| `(\w+)` \| ([\d.]+) \|", table, re.M)}
+    assert rows == {k: float(v.default) for k, v in PROTOCOL.items()}
+    assert protocol_problems({k: v.default for k, v in PROTOCOL.items()}) == []
+    assert [k for k, _ in protocol_problems({"min_start_distance": 1000, "max_stepz": 3})] == [
+        "min_start_distance", "max_stepz"]
+
+
+def test_a_min_start_distance_the_suite_sets_is_met_or_an_error():
+    from consistnav_bt.sim.episodes import StartDistanceError
+
+    spec = generate(1, n_rooms=2)
+    with pytest.raises(StartDistanceError, match="cannot be met in scene 'apartment-1'"):
+        sample_episodes(spec, 1, 0, protocol={"min_start_distance": 30})
+    assert len(sample_episodes(spec, 2, 0, protocol={"min_start_distance": 1.0})) == 2

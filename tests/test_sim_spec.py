@@ -124,3 +124,68 @@ def test_missing_file():
     with pytest.raises(InputError) as info:
         load_spec("/nonexistent/spec.yaml")
     assert info.value.code == "no-file"
+
+
+# -- every problem at once; a scene far beyond an apartment is an error, not a MemoryError ----
+
+def test_several_independent_problems_are_all_reported():
+    text = (GOOD.replace("type: bedroom", "type: bedrom").replace("width: 0.9", "width: 0.3")
+            .replace("category: sofa", "category: soffa") + "  - {category: chair, center: [1, 1], room: c}\n"
+            + "roms: []\n")
+    e = err(text)
+    assert [line.split(": error[")[1].split("]")[0] for line in str(e).splitlines()] == [
+        "unknown-room-type", "bad-number", "unknown-category", "unknown-room", "unknown-key"]
+    assert all(line.startswith("spec.yaml:") for line in str(e).splitlines())
+    assert (e.line, e.code) == (5, "unknown-room-type")  # the first, for callers that read one
+
+
+def test_a_check_on_an_invalid_room_is_skipped():
+    # room b's rect is not numbers: the bed standing in it is not reported as outside
+    e = err(GOOD.replace("rect: [4, 0, 7, 3]", "rect: [4, 0, 7, abc]"))
+    assert str(e).splitlines() == ["spec.yaml:5:46: error[bad-number]: rect[3] must be a number, got 'abc'"]
+
+
+@pytest.mark.parametrize("change, where", [
+    (("rect: [0, 0, 4, 3]", "rect: [0, 0, 100000, 3]"), "spec.yaml:4:40:"),
+    (("name: two\n", "name: two\nbounds: [0, 0, 100000, 100000]\n"), "spec.yaml:3:9:"),
+])
+def test_a_scene_of_100_km_is_an_error_at_that_value(change, where):
+    e = err(GOOD.replace(*change))
+    (line,) = str(e).splitlines()
+    assert line.startswith(where + " error[scene-too-large]: ") and "at most 50 m a side" in line, line
+
+
+def test_rooms_far_apart_make_the_scene_too_large_at_the_room_that_does_it():
+    e = err(GOOD.replace("rect: [4, 0, 7, 3]", "rect: [60, 0, 63, 3]").replace("doors:\n  - {at: [4, 1.5], width: 0.9}\n", "")
+            .replace("center: [5.9, 1.5]", "center: [61.9, 1.5]"))
+    (line,) = str(e).splitlines()
+    assert line.startswith("spec.yaml:5:36: error[scene-too-large]: with this, the scene spans 63 x 3 m")
+
+
+def test_scenes_check_of_a_100_km_room_is_one_line(tmp_path, capsys):
+    from consistnav_bt import cli
+
+    p = tmp_path / "big.yaml"
+    p.write_text("version: 1\nname: big\nrooms:\n  - {name: a, type: living_room, rect: [0, 0, 100000, 100000]}\n")
+    code = cli.main(["scenes", "check", str(p)])
+    _, errtext = capsys.readouterr()
+    assert code == 1 and "MemoryError" not in errtext
+    assert errtext.splitlines() == [f"{p}:4:40: error[scene-too-large]: room rect spans 100000 m; a scene is "
+                                    f"at most 50 m a side (coordinates are metres)"]
+
+
+def test_the_largest_generated_apartment_fits_the_cap():
+    from consistnav_bt.sim.generator import SIZE_RANGE_LIMITS, generate
+    from consistnav_bt.sim.spec import MAX_SCENE_SIDE, spec_from_dict
+
+    spec = generate(0, n_rooms=1, size_range=[SIZE_RANGE_LIMITS[1]] * 2)
+    x0, y0, x1, y1 = spec.bounds
+    assert max(x1 - x0, y1 - y0) <= MAX_SCENE_SIDE
+    assert spec_from_dict(spec.to_dict()).hash() == spec.hash()
+
+
+def test_a_spec_through_an_alias_bomb_stops():
+    bomb = "version: 1\nname: b\n" + "".join(
+        f"{n}: &{n} [{','.join([p] * 9)}]\n" for n, p in zip("abcdefghi", ["1"] + [f"*{c}" for c in "abcdefgh"]))
+    e = err(bomb)
+    assert e.code == "yaml-too-large" and len(str(e).splitlines()) == 1

@@ -63,3 +63,122 @@ def test_missing_scene_file(tmp_path):
 def test_unknown_suite_name():
     with pytest.raises(InputError, match="suite 'no_such_suite' not found"):
         load_suite("no_such_suite")
+
+
+# -- checked before anything runs: every problem at once, each at its place -------------------
+
+def suite_errors(text: str) -> list[str]:
+    with pytest.raises(InputError) as info:
+        suite_from_text(text, "val.yaml")
+    return str(info.value).splitlines()
+
+
+def test_several_independent_problems_are_all_reported():
+    text = GOOD.replace("[1, 2]", "[1, -2]").replace("episodes_per_scene: 3", "episodes_per_scene: 0") \
+        .replace("[chair, sofa]", "[chair, couch]") + "perception: {miss_ratez: 0.1}\n"
+    assert suite_errors(text) == [
+        "val.yaml:5:14: error[bad-suite]: scene seed -2 is not a non-negative integer",
+        "val.yaml:6:21: error[bad-suite]: episodes_per_scene must be a positive integer, not 0",
+        "val.yaml:7:18: error[bad-suite]: unknown target category 'couch'; expected one of chair, bed, "
+        "plant, toilet, tv_monitor, sofa",
+        "val.yaml:9:14: error[bad-suite]: perception: unknown knob 'miss_ratez'; did you mean 'miss_rate'?",
+    ]
+
+
+def test_a_check_on_an_invalid_value_is_not_reported_twice():
+    # the seed is not an integer: no "appears twice" on top; the row's bad label: no sum check
+    lines = suite_errors(GOOD.replace("[1, 2]", "[x, x]")
+                         + "perception: {confusions: {sofa: {bedd: 0.9, bed: 0.9}}}\n")
+    assert len(lines) == 3 and all("error[bad-suite]" in line for line in lines)
+    assert not any("twice" in line or "sum" in line for line in lines)
+
+
+@pytest.mark.parametrize("extra, where, words", [
+    ("perception: {miss_ratez: 0.1}\n", "val.yaml:9:14:", "unknown knob 'miss_ratez'; did you mean 'miss_rate'?"),
+    ("perception: {miss_rate: 5}\n", "val.yaml:9:25:", "perception.miss_rate: 5 is above the maximum 1.0"),
+    ("perception: {far_range: 1.0}\n", "val.yaml:9:25:", "far_range: 1.0 must be greater than near_range 1.5"),
+    ("perception: {near_range: 6}\n", "val.yaml:9:26:", "far_range: 5.0 must be greater than near_range 6"),
+    ("perception: {confusions: {sofaa: {bed: 0.1}}}\n", "val.yaml:9:27:", "did you mean 'sofa'"),
+    ("perception: [miss_rate]\n", "val.yaml:9:13:", "perception must be a mapping"),
+])
+def test_perception_knobs_are_checked(extra, where, words):
+    (line,) = suite_errors(GOOD + extra)
+    assert line.startswith(where + " error[bad-suite]: ") and words in line, line
+
+
+@pytest.mark.parametrize("protocol, where, words", [
+    ("{max_step: 100}", "val.yaml:8:12:", "unknown protocol key 'max_step'; did you mean 'max_steps'?"),
+    ("{max_steps: 200, min_start_distance: 1000}", "val.yaml:8:48:",
+     "protocol 'min_start_distance' must be a number in [0, 50], got 1000"),
+    ("{max_steps: 200, odometry_noise: -0.1}", "val.yaml:8:44:", "'odometry_noise' must be a number in [0, 1]"),
+    ("{max_steps: 200, agent_radius: 0}", "val.yaml:8:42:", "'agent_radius' must be a number in (0, 1]"),
+    ("{max_steps: 2.5}", "val.yaml:8:23:", "'max_steps' must be an integer"),
+])
+def test_protocol_keys_are_checked(protocol, where, words):
+    (line,) = suite_errors(GOOD.replace("{max_steps: 200}", protocol))
+    assert line.startswith(where + " error[bad-suite]: ") and words in line, line
+
+
+def test_every_protocol_key_the_code_reads_is_known():
+    from consistnav_bt.sim.episodes import DEFAULT_PROTOCOL, PROTOCOL
+
+    assert set(DEFAULT_PROTOCOL) | {"odometry_noise"} == set(PROTOCOL)
+    s = suite_from_text(GOOD.replace("{max_steps: 200}", "{" + ", ".join(
+        f"{k}: {v.default}" for k, v in PROTOCOL.items()) + "}"), "val.yaml")
+    assert s.max_steps == 500 and s.protocol["odometry_noise"] == 0.0
+
+
+@pytest.mark.parametrize("params, where, words", [
+    ("{n_rooms: 0}", "val.yaml:6:21:", "apartment param 'n_rooms' must be an integer in [1, 8], got 0"),
+    ("{rooms: 3}", "val.yaml:6:12:", "unknown apartment generator param 'rooms'; did you mean 'n_rooms'?"),
+    ("{size_range: [50, 60]}", "val.yaml:6:24:", "'size_range' must be [min, max] metres with 2 <= min <= max <= 40"),
+    ("[3]", "val.yaml:6:11:", "scenes.params must be a mapping"),
+])
+def test_generator_params_are_checked(params, where, words):
+    text = GOOD.replace("  seeds: [1, 2]\n", f"  seeds: [1, 2]\n  params: {params}\n")
+    (line,) = suite_errors(text)
+    assert line.startswith(where + " error[bad-suite]: ") and words in line, line
+
+
+def test_an_unknown_generator_is_a_suite_error():
+    (line,) = suite_errors(GOOD.replace("generator: apartment", "generator: apartmnt"))
+    assert line.startswith("val.yaml:4:14: error[bad-suite]: unknown scene generator 'apartmnt'; "
+                           "did you mean 'apartment'?")
+
+
+def test_trial_with_n_rooms_0_names_the_suite_file_before_any_episode(tmp_path, capsys):
+    from consistnav_bt import cli
+
+    suite = tmp_path / "val.yaml"
+    suite.write_text(GOOD.replace("  seeds: [1, 2]\n", "  seeds: [1, 2]\n  params: {n_rooms: 0}\n"))
+    code = cli.main(["trial", "--tree", "trees/consistnav.yaml", "--suite", str(suite),
+                     "--out", str(tmp_path / "out"), "--no-progress"])
+    _, err = capsys.readouterr()
+    assert code == 1
+    assert err.splitlines() == [f"{suite}:6:21: error[bad-suite]: apartment param 'n_rooms' must be an "
+                                f"integer in [1, 8], got 0"]
+    assert not (tmp_path / "out").exists()  # refused before the results folder is opened
+
+
+def test_a_min_start_distance_no_scene_can_meet_is_an_error_at_that_key(tmp_path):
+    from consistnav_bt.trials.plan import plan_trial
+
+    suite_file = tmp_path / "val.yaml"
+    suite_file.write_text(GOOD.replace("  seeds: [1, 2]\n", "  seeds: [1]\n  params: {n_rooms: 2}\n")
+                          .replace("{max_steps: 200}", "{max_steps: 200, min_start_distance: 30}"))
+    suite = load_suite(suite_file)
+    with pytest.raises(InputError) as info:
+        plan_trial(suite)
+    (line,) = str(info.value).splitlines()
+    assert line.startswith(f"{suite_file}:9:48: error[bad-suite]: protocol 'min_start_distance' 30 m "
+                           f"cannot be met in scene 'apartment-1'")
+    # left out, the default falls back to the farthest start, as it always did
+    relaxed = suite_from_text(suite_file.read_text().replace(", min_start_distance: 30", ""), suite_file)
+    assert len(plan_trial(relaxed)) == 3
+
+
+def test_a_suite_that_is_a_device_is_refused():
+    with pytest.raises(InputError) as info:
+        load_suite("/dev/zero")
+    assert str(info.value) == ("/dev/zero: error[bad-suite]: /dev/zero is a character device, not a "
+                               "suite file; only regular files are read")

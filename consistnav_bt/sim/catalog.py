@@ -37,6 +37,8 @@ def resolve_spec_path(name: str | Path, base_dir: str | Path | None = None) -> P
     for c in candidates:
         if c.is_file():
             return c
+    if p.exists() and not p.is_dir():
+        return p  # a device or a FIFO: the reader refuses it with a message that says so
     stem = p if p.suffix else Path(str(p) + ".yaml")
     for rel in (stem, Path("specs") / stem):
         found = paths.resolve("scenes", rel)

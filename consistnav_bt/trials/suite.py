@@ -15,11 +15,15 @@ A suite (``scenes/suites/*.yaml``, DESIGN.md "Trials")::
     perception: {}                # noise-model overrides (docs/scenes.md)
     protocol: {}                  # max_steps, success_distance, ... overrides
 
-:func:`load_suite` checks the shape and the types, and reports the first problem as one
-line, ``FILE:LINE:COL: error[bad-suite]: message``, pointing at the offending key or value.
-The contents of ``params``, ``perception`` and ``protocol`` belong to the scenes module
-(it checks them when it builds scenes); here only ``protocol.max_steps`` and
-``protocol.success_distance`` are checked, because the runner and the metrics read them.
+:func:`load_suite` reads the file through the bounded positioned reader
+(:mod:`consistnav_bt.yaml_source`) and checks everything before anything runs: the shape
+and the types, ``scenes.params`` against the generator's params
+(:func:`~consistnav_bt.sim.generator.param_problems`), ``perception`` against the noise
+model's knob table (:func:`~consistnav_bt.perception.noise.knob_problems`) and
+``protocol`` against the protocol table (:data:`~consistnav_bt.sim.episodes.PROTOCOL`).
+Every independent problem is collected and all are raised together as one
+:class:`SuiteError`, one line each, ``FILE:LINE:COL: error[bad-suite]: message``, pointing
+at the offending key or value; a check on a value already reported is skipped.
 """
 
 from __future__ import annotations
@@ -244,7 +248,8 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
     if protocol is not None:
         for key, message in protocol_problems(protocol.plain()):
             c.err(protocol.key(key) if key not in PROTOCOL else protocol.get(key), message)
-    diags.raise_if_errors()
+    if diags.has_errors:
+        raise SuiteError(sorted(diags, key=lambda d: (d.line, d.col)))
 
     plain = doc.plain()
     targets = plain.get("targets")
