@@ -75,7 +75,7 @@ class ProtocolKey:
     def problem(self, v) -> str | None:
         """What is wrong with ``v`` for this key, or None."""
         kind = "an integer" if self.integer else "a number"
-        rng = f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
+        rng = f"{'(' if self.low_open else '['}{_num(self.low)}, {_num(self.high)}]"
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
                 or (self.integer and not float(v).is_integer()):
             return f"protocol '{self.name}' must be {kind} in {rng}, got {v!r}"
@@ -103,6 +103,11 @@ PROTOCOL: dict[str, ProtocolKey] = {k.name: k for k in (
 
 #: Protocol keys this module reads, and their defaults (``odometry_noise`` is the world's).
 DEFAULT_PROTOCOL: dict = {k.name: k.default for k in PROTOCOL.values() if k.reader == "episodes"}
+
+
+def _num(x: float) -> str:
+    """``1000000`` not ``1e+06``, ``0.2`` not ``0.20000``."""
+    return str(int(x)) if float(x).is_integer() else f"{x:g}"
 
 
 class StartDistanceError(InputError):

@@ -298,7 +298,8 @@ def _check_generator(c: _Checker, scenes: Map) -> None:
             if not (isinstance(s, Scalar) and _is_int(s.value) and s.value >= 0):
                 c.err(s, f"scene seed {_shown(s)} is not a non-negative integer")
             elif s.value in seen:
-                c.err(s, f"scene seed {s.value} appears twice (first at line {seen[s.value].line})")
+                first = seen[s.value]
+                c.err(s, f"scene seed {s.value} appears twice (first at {first.line}:{first.col})")
             else:
                 seen[s.value] = s
     params = scenes.get("params")

@@ -1,0 +1,231 @@
+# The bad-input corpus (issue 8): each file holds exactly one error; the CLI must exit 1 and
+# print exactly one line FILE:LINE[:COL]: error[CODE]: ... for it. {file} is the case's
+# absolute path, {tmp} a fresh empty folder; `expect` is the code (or a substring) of that line.
+
+# -- trees: the bounded YAML reader and the compiler (docs/trees.md, "Errors", "Bounded input")
+- file: trees/alias_bomb.yaml
+  argv: [validate, "{file}"]
+  expect: yaml-too-large
+- file: trees/decorator_with_a_list.yaml
+  argv: [validate, "{file}"]
+  expect: bad-structure
+- file: trees/deep_nesting.yaml
+  argv: [validate, "{file}"]
+  expect: yaml-too-large
+- file: trees/duplicate_key.yaml
+  argv: [validate, "{file}"]
+  expect: bad-structure
+- file: trees/empty.yaml
+  argv: [validate, "{file}"]
+  expect: bad-structure
+- file: trees/empty_composite.yaml
+  argv: [validate, "{file}"]
+  expect: bad-structure
+- file: trees/missing_root.yaml
+  argv: [validate, "{file}"]
+  expect: missing-key
+- file: trees/not_utf8.yaml
+  argv: [validate, "{file}"]
+  expect: yaml-syntax
+- file: trees/param_type.yaml
+  argv: [validate, "{file}"]
+  expect: param-type
+- file: trees/param_value.yaml
+  argv: [validate, "{file}"]
+  expect: param-value
+- file: trees/subtree_missing_file.yaml
+  argv: [validate, "{file}"]
+  expect: subtree-not-found
+- file: trees/subtree_not_declared.yaml
+  argv: [validate, "{file}"]
+  expect: subtree-not-found
+- file: trees/subtree_text_file.yaml
+  argv: [validate, "{file}"]
+  expect: bad-structure
+- file: trees/tab_indent.yaml
+  argv: [validate, "{file}"]
+  expect: yaml-syntax
+- file: trees/unclosed_flow.yaml
+  argv: [validate, "{file}"]
+  expect: yaml-syntax
+- file: trees/undefined_ref.yaml
+  argv: [validate, "{file}"]
+  expect: undefined-ref
+- file: trees/unknown_node.yaml
+  argv: [validate, "{file}"]
+  expect: unknown-node
+- file: trees/unknown_param.yaml
+  argv: [validate, "{file}"]
+  expect: unknown-param
+- file: trees/unknown_state.yaml
+  argv: [validate, "{file}"]
+  expect: unknown-state
+- file: trees/unknown_top_key.yaml
+  argv: [validate, "{file}"]
+  expect: unknown-key
+- file: trees/version_2.yaml
+  argv: [validate, "{file}"]
+  expect: version
+
+# -- suites: checked whole before the first episode (docs/trials.md, "Suites")
+- file: suites/alias_bomb.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: yaml-too-large
+- file: suites/duplicate_key.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/duplicate_seed.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/episodes_per_scene_0.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/missing_episodes_per_scene.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/negative_seed.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/params_n_rooms_0.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/params_size_range.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/params_unknown.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/perception_confusion_row_sum.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/perception_not_a_number.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/perception_out_of_range.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/perception_ranges_crossed.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/perception_unknown_knob.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/protocol_max_steps_fraction.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/protocol_min_start_distance_1000.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/protocol_min_start_distance_unmet.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/protocol_unknown_key.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/scene_file_missing.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/scene_file_with_an_error.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: unknown-category
+- file: suites/unknown_generator.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/unknown_target.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/unknown_top_key.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/version_2.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/yaml_syntax.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+
+# -- scene specs: every problem at its place, the 50 m size cap (docs/scenes.md, "Errors")
+- file: specs/alias_bomb.yaml
+  argv: [scenes, check, "{file}"]
+  expect: yaml-too-large
+- file: specs/bounds_100km.yaml
+  argv: [scenes, check, "{file}"]
+  expect: scene-too-large
+- file: specs/color_out_of_range.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-number
+- file: specs/diagonal_wall.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-wall
+- file: specs/door_off_wall.yaml
+  argv: [scenes, check, "{file}"]
+  expect: door-off-wall
+- file: specs/door_too_narrow.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-number
+- file: specs/duplicate_key.yaml
+  argv: [scenes, check, "{file}"]
+  expect: duplicate-key
+- file: specs/duplicate_object_id.yaml
+  argv: [scenes, check, "{file}"]
+  expect: duplicate-id
+- file: specs/duplicate_room_name.yaml
+  argv: [scenes, check, "{file}"]
+  expect: duplicate-room
+- file: specs/empty.yaml
+  argv: [scenes, check, "{file}"]
+  expect: empty-spec
+- file: specs/no_structure.yaml
+  argv: [scenes, check, "{file}"]
+  expect: no-structure
+- file: specs/object_in_wall.yaml
+  argv: [scenes, check, "{file}"]
+  expect: object-in-wall
+- file: specs/object_outside.yaml
+  argv: [scenes, check, "{file}"]
+  expect: object-outside
+- file: specs/overlapping_rooms.yaml
+  argv: [scenes, check, "{file}"]
+  expect: overlapping-rooms
+- file: specs/overlapping_walls.yaml
+  argv: [scenes, check, "{file}"]
+  expect: overlapping-walls
+- file: specs/rect_100km.yaml
+  argv: [scenes, check, "{file}"]
+  expect: scene-too-large
+- file: specs/room_without_rect.yaml
+  argv: [scenes, check, "{file}"]
+  expect: missing-key
+- file: specs/rooms_100km_apart.yaml
+  argv: [scenes, check, "{file}"]
+  expect: scene-too-large
+- file: specs/rooms_not_a_list.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-type
+- file: specs/size_not_finite.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-number
+- file: specs/start_in_furniture.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-start
+- file: specs/unknown_category.yaml
+  argv: [scenes, check, "{file}"]
+  expect: unknown-category
+- file: specs/unknown_key.yaml
+  argv: [scenes, check, "{file}"]
+  expect: unknown-key
+- file: specs/unknown_room.yaml
+  argv: [scenes, check, "{file}"]
+  expect: unknown-room
+- file: specs/unknown_room_type.yaml
+  argv: [scenes, check, "{file}"]
+  expect: unknown-room-type
+- file: specs/version_2.yaml
+  argv: [scenes, check, "{file}"]
+  expect: bad-version
+- file: specs/wall_on_room_edge.yaml
+  argv: [scenes, check, "{file}"]
+  expect: overlapping-walls
+- file: specs/yaml_syntax.yaml
+  argv: [scenes, check, "{file}"]
+  expect: yaml

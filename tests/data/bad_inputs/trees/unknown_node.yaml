@@ -1,0 +1,6 @@
+version: 1
+name: bad
+root:
+  sequence:
+    - Success
+    - Sucess

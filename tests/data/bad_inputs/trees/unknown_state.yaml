@@ -1,0 +1,5 @@
+version: 1
+name: bad
+root:
+  selector:
+    - state: {is: SERACH, children: [Success]}

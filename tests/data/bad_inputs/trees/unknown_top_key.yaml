@@ -1,0 +1,4 @@
+version: 1
+name: bad
+paramz: {k: 1}
+root: Success
