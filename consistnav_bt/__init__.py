@@ -5,6 +5,9 @@ Modules, one concept each (the py_trees habit):
 - :mod:`consistnav_bt.states`      the seven executive states of the paper (Sec. 3.4)
 - :mod:`consistnav_bt.behaviour`   :class:`Leaf`, the base of every project leaf, and :class:`Param`
 - :mod:`consistnav_bt.blackboard`  the blackboard namespaces and their keys
+- :mod:`consistnav_bt.errors`      the error types every bad input raises
+- :mod:`consistnav_bt.diagnostics` ``FILE:LINE:COL: error[CODE]`` diagnostics, collected then reported
+- :mod:`consistnav_bt.yaml_source` the one bounded, positioned YAML reader (trees, suites, specs)
 - :mod:`consistnav_bt.tree`        YAML -> py_trees compiler, registry, state graph, schema
 - :mod:`consistnav_bt.memory`      Persistent Candidate Memory (Sec. 3.3)
 - :mod:`consistnav_bt.executive`   Finite-State Executive Controller predicates (Sec. 3.4)

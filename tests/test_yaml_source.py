@@ -216,3 +216,24 @@ def test_tree_errors_are_diagnostic_errors():
     with pytest.raises(DiagnosticError) as info:
         compile_text("version: 1\nname: t\nroot: Sucess\n", "t.yaml")
     assert isinstance(info.value, TreeError)
+
+
+def test_the_base_modules_import_only_the_standard_library_pyyaml_and_each_other():
+    import ast
+    import sys
+    from pathlib import Path
+
+    package = Path(cli.__file__).parent
+    allowed = {"consistnav_bt.errors", "consistnav_bt.diagnostics", "yaml", "__future__"}
+    for name in ("diagnostics.py", "yaml_source.py", "errors.py"):
+        tree = ast.parse((package / name).read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                mods = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                mods = [node.module or ""]
+            else:
+                continue
+            for mod in mods:
+                top = mod.split(".")[0]
+                assert mod in allowed or top == "yaml" or top in sys.stdlib_module_names, (name, mod)

@@ -1,6 +1,7 @@
 """The simulated world: scene specs, the apartment generator, the pybullet world, episodes.
 
-- :mod:`~consistnav_bt.sim.spec` — the scene spec format and its checking YAML loader;
+- :mod:`~consistnav_bt.sim.spec` — the scene spec format (its checking YAML loader is
+  :mod:`~consistnav_bt.sim.spec_loader`, re-exported there);
 - :mod:`~consistnav_bt.sim.generator` — the procedural ``apartment`` generator;
 - :mod:`~consistnav_bt.sim.objects` — categories and their primitive shapes;
 - :mod:`~consistnav_bt.sim.world` — :class:`PyBulletWorld` (imports pybullet; load it lazily);

@@ -4,6 +4,7 @@ The format is TREE_FORMAT.md (documented for users in ``docs/trees.md``). Module
 concept each:
 
 - :mod:`~consistnav_bt.tree.source`       YAML read with the line and column of every key and value
+                                          (re-exports :mod:`consistnav_bt.yaml_source`)
 - :mod:`~consistnav_bt.tree.diagnostics`  :class:`Diagnostic` and :class:`TreeError`, the error codes
 - :mod:`~consistnav_bt.tree.registry`     leaf types: py_trees' standard leaves and ``behaviours/`` plugins
 - :mod:`~consistnav_bt.tree.builtins`     the leaves ``state:`` and ``transition:`` compile to

@@ -41,7 +41,8 @@ from consistnav_bt.sim.catalog import GENERATORS
 from consistnav_bt.sim.episodes import PROTOCOL, protocol_problems
 from consistnav_bt.sim.generator import DEFAULT_PARAMS, param_problems
 from consistnav_bt.sim.types import MAX_STEPS, SUCCESS_DISTANCE_M
-from consistnav_bt.yaml_source import SUITE_CODES, Map, Scalar, Seq, Value, describe, parse, read_source
+from consistnav_bt.yaml_source import (SUITE_CODES, Map, Scalar, Seq, Value, describe, parse, quote,
+                                       read_source)
 
 #: The six target categories of the task (DESIGN.md, "The simulated task").
 TARGET_CATEGORIES: tuple[str, ...] = ("chair", "bed", "plant", "toilet", "tv_monitor", "sofa")
@@ -262,7 +263,10 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
 
 
 def _shown(v: Value) -> str:
-    return repr(v.value) if isinstance(v, Scalar) else describe(v)
+    """A value as a message quotes it: a scalar's repr (a string: at most one short line)."""
+    if isinstance(v, Scalar):
+        return quote(v.value) if isinstance(v.value, str) else repr(v.value)
+    return describe(v)
 
 
 def _check_scenes(c: _Checker, scenes: Value, base: Path) -> None:
