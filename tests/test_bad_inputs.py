@@ -6,8 +6,9 @@ a record case is a folder), the command line to run on it (``{file}`` is the cas
 must give
 
 - exit 1 (invalid input),
-- exactly one line on stderr, ``FILE:LINE[:COL]: error[CODE]: message``, naming the case's
-  file (or a file inside its folder) and a place in it,
+- exactly one line on stderr, ``FILE:LINE[:COL]: error[CODE]: message``, naming the file
+  the problem is written in (the case's file, one of its folder, or one it includes) and a
+  place in it,
 - no traceback and no "internal error",
 
 under a watchdog: the cases run in one child process (tests/bad_input_runner.py) whose
@@ -106,7 +107,8 @@ def test_bad_input_is_one_positioned_line(results, case):
     m = LINE.match(lines[0])
     assert m, f"not FILE:LINE[:COL]: error[CODE]: ...: {lines[0]}"
     assert case["expect"] in lines[0], lines[0]
+    # the line names the file the problem is written in: the case's own file, a file of its
+    # folder (a record case), or a file it includes (a subtree, a suite's scene spec)
     named = Path(m["file"]).resolve()
-    where = (CORPUS / case["file"]).resolve()
-    assert named == where or where in named.parents, f"names {named}, not {where}"
+    assert named.exists() and CORPUS.resolve() in named.parents, f"names {named}"
     assert int(m["line"]) >= 1
