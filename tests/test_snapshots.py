@@ -483,7 +483,7 @@ def test_a_missing_file_is_a_one_line_error(tmp_path):
     assert str(tmp_path / "nope.gz") in str(info.value)
 
 
-def test_a_killed_process_leaves_a_file_readable_to_its_last_flush(tmp_path):
+def test_a_killed_recorder_leaves_no_file_under_the_final_name_and_a_readable_partial(tmp_path):
     path = tmp_path / "killed.snap.jsonl.gz"
     script = textwrap.dedent(f"""
         import os, sys
@@ -502,10 +502,27 @@ def test_a_killed_process_leaves_a_file_readable_to_its_last_flush(tmp_path):
     """)
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 9, proc.stderr
+    assert not path.exists()  # the final name is only ever a whole file
+    (partial,) = tmp_path.glob("killed.snap.jsonl.gz.part*")
     warnings = []
-    snap = read_snapshot(path, on_warning=warnings.append)
+    snap = read_snapshot(partial, on_warning=warnings.append)
     assert len(snap) == 30 and len(warnings) == 1 and "no end line" in warnings[0]
     assert snap.ticks[-1].status == "FSF"
+
+
+def test_a_closed_recorder_renames_its_partial_file_and_discard_leaves_nothing(tmp_path):
+    tree = py_trees.trees.BehaviourTree(py_trees.behaviours.Success("a"))
+    blackboard.reset()
+    rec = SnapshotRecorder(tmp_path / "ep.snap.jsonl.gz", tree).attach()
+    tree.tick()
+    assert rec.partial_path.exists() and not rec.path.exists()
+    rec.close()
+    assert rec.path.exists() and not rec.partial_path.exists()
+    assert len(read_snapshot(rec.path)) == 1
+    gone = SnapshotRecorder(tmp_path / "gone.snap.jsonl.gz", tree).attach()
+    tree.tick()
+    gone.discard()
+    assert list(tmp_path.iterdir()) == [rec.path]
 
 
 def test_bytes_per_tick_of_the_benchmark_tree_stay_small(tmp_path):

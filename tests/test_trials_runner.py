@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 
@@ -39,6 +40,18 @@ def files(tmp_path):
     tree = tmp_path / "tree.yaml"
     tree.write_text("version: 1\nname: synthetic_tree\nroot: Running\n")
     return tree, suite
+
+
+def poll(predicate, tries=6000, pause=0.01):
+    """Check ``predicate`` up to ``tries`` times, ``pause`` seconds apart; its last value.
+
+    A bounded number of checks, not a clock: the tests assert what happened, never how
+    long it took (a loaded machine only makes the loop run longer)."""
+    for _ in range(tries):
+        if predicate():
+            return True
+        time.sleep(pause)
+    return bool(predicate())
 
 
 def run(tree, suite, out, **kw):
@@ -155,11 +168,7 @@ def test_sigkill_then_resume_ends_with_the_uninterrupted_summary(files, tmp_path
     proc = subprocess.Popen([sys.executable, "-c", KILLABLE, str(tree), str(suite), str(out)],
                             start_new_session=True)
     episodes = out / "episodes.jsonl"
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        if episodes.exists() and len(episodes.read_bytes().splitlines()) >= 3:
-            break
-        time.sleep(0.01)
+    assert poll(lambda: episodes.exists() and len(episodes.read_bytes().splitlines()) >= 3)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     done_before = len(episodes.read_bytes().splitlines())
@@ -172,3 +181,302 @@ def test_sigkill_then_resume_ends_with_the_uninterrupted_summary(files, tmp_path
     fresh = run(tree, suite, tmp_path / "fresh", workers=1)
     assert resumed.summary == fresh.summary
     assert by_id(resumed.records) == by_id(fresh.records)
+
+
+# -- the run hash: a resume refuses a run whose inputs changed -------------------------------
+SUBTREE_TREE = """version: 1
+name: synthetic_tree
+subtrees: {guards: subtrees/guards.yaml}
+root:
+  sequence: [{subtree: guards}, Running]
+"""
+GUARDS = "version: 1\nname: guards\nparams: {patience: 20}\nroot:\n  repeat: {num_success: $patience, child: Success}\n"
+
+
+@pytest.fixture
+def subtree_files(tmp_path):
+    suite = tmp_path / "synth.yaml"
+    suite.write_text(SUITE)
+    (tmp_path / "subtrees").mkdir()
+    sub = tmp_path / "subtrees" / "guards.yaml"
+    sub.write_text(GUARDS)
+    tree = tmp_path / "tree.yaml"
+    tree.write_text(SUBTREE_TREE)
+    return tree, suite, sub
+
+
+def test_run_json_records_every_input_and_the_compiled_params(subtree_files, tmp_path):
+    tree, suite, sub = subtree_files
+    run(tree, suite, tmp_path / "out", episodes=2, options={"work": 1})
+    run_json = json.loads((tmp_path / "out" / "run.json").read_text())
+    kinds = {k: v["kind"] for k, v in run_json["inputs"].items()}
+    assert kinds[str(tree.resolve())] == kinds[str(sub.resolve())] == "tree"
+    assert kinds[str(suite.resolve())] == "suite"
+    assert kinds["consistnav_bt/trials/runner.py"] == "package"
+    assert any(v == "leaf" and k.startswith("behaviours/") for k, v in kinds.items())
+    assert all(len(v["sha256"]) == 64 for v in run_json["inputs"].values())
+    repeat = [l for l in run_json["params"]["leaves"] if l["type"] == "repeat"]
+    assert [l["params"] for l in repeat] == [{"num_success": 20}]
+    assert repeat[0]["at"] == f"{sub.resolve()}:5:3"
+    assert run_json["config"]["options"] == {"work": 1}
+    assert run_json["config"]["protocol"]["max_steps"] == 60
+    assert set(run_json["config"]) >= {"perception", "protocol", "runtime"}
+    assert len(run_json["run_hash"]) == 64 and run_json["resumes"] == []
+
+
+def test_a_subtree_edited_between_a_kill_and_a_resume_is_refused_in_one_line(subtree_files, tmp_path):
+    tree, suite, sub = subtree_files
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-c", KILLABLE, str(tree), str(suite), str(out)],
+                            start_new_session=True)
+    episodes = out / "episodes.jsonl"
+    assert poll(lambda: episodes.exists() and len(episodes.read_bytes().splitlines()) >= 2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    sub.write_text(GUARDS.replace("patience: 20", "patience: 45"))
+    with pytest.raises(InputError) as info:
+        run(tree, suite, out, resume=True, options={"step_seconds": 0.004})
+    msg = str(info.value)
+    assert msg.startswith(f"{out / 'run.json'}: error[bad-resume]: cannot resume: "
+                          f"{sub.resolve()} changed since the run started")
+    assert "the params of leaf" in msg and "num_success: 20 -> 45" in msg
+    assert msg.endswith("; use a new --out or --force-resume") and "\n" not in msg
+    done_before = len(episodes.read_bytes().splitlines())
+    resumed = run(tree, suite, out, force_resume=True, options={"step_seconds": 0.004})
+    assert len(resumed.records) == 12
+    (entry,) = json.loads((out / "run.json").read_text())["resumes"]
+    assert entry["forced"] and entry["records_before"] in (done_before - 1, done_before)
+    assert entry["changes"][0] == f"{sub.resolve()} changed since the run started"
+
+
+LEAF = '''
+import py_trees
+
+from consistnav_bt.behaviour import Leaf, Param
+
+
+class Patient(Leaf):
+    """Succeeds (a leaf with a param, for the run-hash tests)."""
+
+    PARAMS = {"patience": Param(int, 20, "ticks")}
+
+    def update(self):
+        return py_trees.common.Status.SUCCESS
+'''
+
+
+def test_an_edited_leaf_file_is_named(files, tmp_path):
+    from consistnav_bt import paths
+
+    _, suite = files
+    home = tmp_path / "home"
+    (home / "behaviours").mkdir(parents=True)
+    leaf = home / "behaviours" / "patient.py"
+    leaf.write_text(LEAF)
+    tree = tmp_path / "leafy.yaml"
+    tree.write_text("version: 1\nname: leafy\nroot:\n  sequence: [Patient, Running]\n")
+    paths.set_home(home)
+    try:
+        run(tree, suite, tmp_path / "out", episodes=2)
+        leaf.write_text(LEAF.replace("Param(int, 20,", "Param(int, 45,"))
+        with pytest.raises(InputError) as info:
+            run(tree, suite, tmp_path / "out", resume=True)
+    finally:
+        paths.set_home(None)
+    msg = str(info.value)
+    assert f"cannot resume: {leaf.resolve()} changed since the run started" in msg
+    assert "patience: 20 -> 45" in msg and "\n" not in msg
+
+
+def test_an_edited_package_module_and_a_changed_scene_spec_are_named(tmp_path):
+    (tmp_path / "specs").mkdir()
+    spec = tmp_path / "specs" / "studio.yaml"
+    spec.write_text("anything: 1\n")  # the synthetic sampler does not read it
+    suite = tmp_path / "files.yaml"
+    suite.write_text("version: 1\nname: files\nscenes: {files: [specs/studio.yaml]}\n"
+                     "episodes_per_scene: 2\nprotocol: {max_steps: 30}\n")
+    tree = tmp_path / "tree.yaml"
+    tree.write_text("version: 1\nname: t\nroot: Running\n")
+    out = tmp_path / "out"
+    run(tree, suite, out)
+    run_file = out / "run.json"
+    started = json.loads(run_file.read_text())
+    assert started["inputs"][str(spec.resolve())]["kind"] == "scene"
+    spec.write_text("anything: 2\n")
+    with pytest.raises(InputError, match=f"cannot resume: {spec.resolve()} changed since"):
+        run(tree, suite, out, resume=True)
+    spec.write_text("anything: 1\n")
+    # as if consistnav_bt/navstack.py had been edited in an editable checkout since
+    edited = json.loads(run_file.read_text())
+    edited["inputs"]["consistnav_bt/navstack.py"]["sha256"] = "0" * 64
+    run_file.write_text(json.dumps(edited))
+    with pytest.raises(InputError) as info:
+        run(tree, suite, out, resume=True)
+    assert "cannot resume: consistnav_bt/navstack.py changed since the run started; use a " \
+           "new --out or --force-resume" in str(info.value)
+
+
+# -- the per-episode time limit ---------------------------------------------------------------
+BLOCKED = "apartment-0002-e00"
+
+
+def gone(pid):
+    """The process has ended (a zombie left unreaped by a container's init counts as ended)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError, IndexError):
+        return True
+    return state in ("Z", "X")
+
+
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_a_blocked_episode_times_out_its_worker_is_killed_and_the_run_goes_on(files, tmp_path,
+                                                                              backend):
+    tree, suite = files
+    result = run(tree, suite, tmp_path / "out", workers=2, backend=backend, episodes=8,
+                 episode_timeout=2.0, options={"faults": {"block": [BLOCKED]}})
+    records = {r["episode_id"]: r for r in result.records}
+    assert len(records) == 8
+    error = records[BLOCKED]["error"]
+    assert error["kind"] == "episode-timeout"
+    assert error["message"] == (f"episode-timeout: episode {BLOCKED} ran longer than "
+                                f"--episode-timeout 2 s; its worker was killed and replaced")
+    assert records[BLOCKED]["failure_cause"] is None
+    others = {k: r for k, r in records.items() if k != BLOCKED}
+    assert not any(r["error"] for r in others.values())    # the later episodes ran
+    assert result.summary["errors"] == 1 and result.summary["episodes"] == 8
+    killed = int(error["traceback"].split(" pid ")[1].split()[0])
+    assert poll(lambda: gone(killed), tries=400, pause=0.05)
+    assert killed not in {r["timings"]["pid"] for r in others.values()}
+    clean = by_id(run(tree, suite, tmp_path / "clean", episodes=8).records)
+    assert {k: v for k, v in by_id(result.records).items() if k != BLOCKED} == \
+        {k: v for k, v in clean.items() if k != BLOCKED}
+
+
+def test_episode_timeout_must_be_positive(files, tmp_path):
+    tree, suite = files
+    with pytest.raises(InputError, match="--episode-timeout must be a positive number"):
+        run(tree, suite, tmp_path / "out", episode_timeout=0)
+
+
+# -- dead parent, live worker -----------------------------------------------------------------
+SLOW = textwrap.dedent("""
+    import sys
+    from consistnav_bt.trials.runner import run_trial
+    from consistnav_bt.trials.synthetic import synthetic_episode, synthetic_sampler
+    run_trial(sys.argv[1], sys.argv[2], sys.argv[3], workers=2, progress=False,
+              episode_fn=synthetic_episode, sampler=synthetic_sampler,
+              options={"step_seconds": 0.05})
+""")
+
+
+def children(pid):
+    """Pids of the live processes whose parent is ``pid``."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[1]) == pid and fields[0] not in ("Z", "X"):
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_sigkill_of_the_trial_takes_its_workers_with_it(files, tmp_path):
+    tree, suite = files
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-c", SLOW, str(tree), str(suite), str(out)],
+                            start_new_session=True, stderr=subprocess.PIPE)
+    try:
+        assert poll(lambda: len(children(proc.pid)) >= 2 and (out / "episodes.jsonl").exists())
+        workers = children(proc.pid)
+        pids = {json.loads(l)["timings"]["pid"] for l in (out / "episodes.jsonl").read_text().splitlines()}
+        assert pids <= set(workers)
+        os.kill(proc.pid, signal.SIGKILL)      # the parent only: its workers are orphans now
+        proc.wait()
+        assert poll(lambda: all(gone(p) for p in workers), tries=400, pause=0.05), \
+            f"workers still alive: {[p for p in workers if not gone(p)]}"
+        assert b"Traceback" not in proc.stderr.read()
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def test_a_second_live_run_on_the_same_out_is_refused(files, tmp_path):
+    tree, suite = files
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-c", SLOW, str(tree), str(suite), str(out)],
+                            start_new_session=True)
+    try:
+        assert poll(lambda: (out / "episodes.jsonl").exists())
+        with pytest.raises(InputError) as info:
+            run(tree, suite, out, resume=True, options={"step_seconds": 0.05})
+        assert str(info.value) == (f"{out}: error[run-locked]: another run (pid {proc.pid}) is "
+                                   f"using this folder; wait for it to end, or use another --out")
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    resumed = run(tree, suite, out, resume=True, options={"step_seconds": 0.05}, workers=2,
+                  episodes=4)
+    assert len(resumed.records) == 4   # the dead run's lock went with it
+
+
+ORPHAN = textwrap.dedent("""
+    import multiprocessing as mp, os, sys
+    from consistnav_bt.trials.backends import _worker_main
+    from consistnav_bt.trials.plan import plan_trial
+    from consistnav_bt.trials.suite import load_suite
+    from consistnav_bt.trials.synthetic import synthetic_episode, synthetic_sampler
+    from consistnav_bt.trials.worker import EpisodeContext
+    suite = load_suite(sys.argv[1])
+    task = plan_trial(suite, 0, sampler=synthetic_sampler)[0]
+    parent, child = mp.Pipe()
+    parent.send(task)
+    parent.close()        # the parent's end is gone, as when the parent died
+    _worker_main(child, synthetic_episode, EpisodeContext(tree_path="t", suite=suite),
+                 os.getppid())
+    print("returned quietly")
+""")
+
+
+def test_a_worker_whose_parent_pipe_is_gone_leaves_without_a_traceback(files):
+    _, suite = files
+    proc = subprocess.run([sys.executable, "-c", ORPHAN, str(suite)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "returned quietly"
+    assert "Traceback" not in proc.stderr and "BrokenPipeError" not in proc.stderr
+
+
+# -- Ray: a private local instance, or join and pass no resources ---------------------------
+class _FakeRay:
+    def __init__(self):
+        self.calls = []
+
+    def is_initialized(self):
+        return False
+
+    def init(self, **kwargs):
+        self.calls.append(kwargs)
+        raise ConnectionError("stop here")
+
+
+@pytest.mark.parametrize("address, expected", [
+    (None, {"address": "local", "num_cpus": 3, "include_dashboard": False,
+            "log_to_driver": False, "configure_logging": False}),
+    ("ray://head:10001", {"address": "ray://head:10001", "log_to_driver": False,
+                          "configure_logging": False}),
+])
+def test_ray_init_starts_a_private_instance_or_joins_without_resources(files, tmp_path,
+                                                                       monkeypatch, address,
+                                                                       expected):
+    from consistnav_bt.trials import backends
+
+    fake = _FakeRay()
+    monkeypatch.setattr(backends, "_ray_module", lambda: fake)
+    tree, suite = files
+    with pytest.raises(InputError, match=r"error\[bad-backend\]: cannot start or join Ray"):
+        run(tree, suite, tmp_path / "out", backend="ray", workers=3, address=address)
+    assert fake.calls == [expected]

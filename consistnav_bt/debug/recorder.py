@@ -50,6 +50,13 @@ Flush policy
     ``flush_every`` ticks are lost. :meth:`close` adds an end line; a file without it is read
     with a warning (see :func:`consistnav_bt.debug.reader.read_snapshot`).
 
+Temporary name
+    While recording, the file is ``<path>.part<pid>`` (:attr:`SnapshotRecorder.partial_path`);
+    :meth:`close` renames it to ``path`` (``os.replace``: atomic). So a file under the final
+    name is always complete, two processes recording the same episode (a run and a resume
+    racing) never write into one file, and a killed recorder leaves only its ``.part<pid>``
+    file, readable to its last flush as above.
+
 Example::
 
     from consistnav_bt.debug.recorder import SnapshotRecorder
@@ -364,6 +371,8 @@ class SnapshotRecorder:
         if flush_every < 1:
             raise ValueError("flush_every must be at least 1")
         self.path = Path(path)
+        #: Where the file is written until :meth:`close` renames it to :attr:`path`.
+        self.partial_path = self.path.with_name(f"{self.path.name}.part{os.getpid()}")
         self.tree = tree
         self.sources = {str(k): str(v) for k, v in (sources or {}).items()}
         self.meta = dict(meta or {})
@@ -405,7 +414,7 @@ class SnapshotRecorder:
         if self._attached:
             return self
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")
+        self._file = open(self.partial_path, "wb")
         self._file.write(_gzip_member(_line(self.header()), self.level))
         self._file.flush()
         self._last_flush = time.monotonic()
@@ -415,8 +424,9 @@ class SnapshotRecorder:
         self._attached = True
         return self
 
-    def close(self, error: BaseException | None = None) -> None:
-        """Write the buffered ticks and the end line, close the file and detach. Idempotent."""
+    def close(self, error: BaseException | None = None, keep: bool = True) -> None:
+        """Write the buffered ticks and the end line, close the file, rename it to
+        :attr:`path` (``keep``; else delete it) and detach. Idempotent."""
         if self._closed:
             return
         self._closed = True
@@ -427,16 +437,22 @@ class SnapshotRecorder:
         if error is not None:
             end["error"] = f"{type(error).__name__}: {error}"[:200]
         self._buffer.append(end)
-        self.flush()
-        self._file.close()
+        try:
+            self.flush()
+        finally:
+            self._file.close()
+        if keep:
+            os.replace(self.partial_path, self.path)
+        else:
+            self.partial_path.unlink(missing_ok=True)
 
     def discard(self) -> None:
         """Close and delete the file (e.g. ``--snapshots failures`` after a success)."""
-        self.close()
-        try:
-            self.path.unlink()
-        except FileNotFoundError:
-            pass
+        if self._closed or not self._attached:
+            self.close()
+            self.path.unlink(missing_ok=True)
+            return
+        self.close(keep=False)
 
     def __enter__(self) -> SnapshotRecorder:
         return self.attach()

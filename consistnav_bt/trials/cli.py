@@ -21,8 +21,10 @@ from pathlib import Path
 from consistnav_bt import paths
 from consistnav_bt.errors import InputError
 from consistnav_bt.trials import report as reporting
-from consistnav_bt.trials.backends import BACKENDS
+from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
+from consistnav_bt.trials.lock import FolderLock
 from consistnav_bt.trials.runner import SNAPSHOT_MODES, run_trial
+from consistnav_bt.trials.store import ensure_writable_dir
 
 
 def parse_set(text: str):
@@ -42,6 +44,16 @@ def _positive(text: str) -> int:
     return v
 
 
+def _seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--suite", required=True, metavar="S",
                    help="suite file, or a name in scenes/suites/ (smoke, val, default)")
@@ -56,7 +68,15 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="with --backend ray: join this cluster (auto, ray://host:10001)")
     p.add_argument("--seed", type=int, metavar="K", help="suite seed (default: the suite's seed:)")
     p.add_argument("--resume", action="store_true",
-                   help="continue the run in --out: skip finished episodes")
+                   help="continue the run in --out: skip finished episodes (refused if the "
+                        "run's inputs changed since it started)")
+    p.add_argument("--force-resume", action="store_true",
+                   help="resume even though tree files, leaf or package code, the suite or "
+                        "the config changed since the run started (recorded in run.json)")
+    p.add_argument("--episode-timeout", type=_seconds, default=DEFAULT_EPISODE_TIMEOUT,
+                   metavar="SECONDS",
+                   help="an episode running longer is stopped (its worker killed) and "
+                        f"recorded as an episode-timeout error; default {DEFAULT_EPISODE_TIMEOUT:g}")
     p.add_argument("--snapshots", choices=SNAPSHOT_MODES, default="none",
                    help="tick snapshots into DIR/snapshots/ (consistnav-bt replay reads them)")
     p.add_argument("--set", dest="overrides", action="append", type=parse_set, default=[],
@@ -124,12 +144,13 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 
 def _run(args, tree: Path, out: Path, label: str | None = None) -> dict:
-    overrides = dict(args.overrides)
-    _check_tree(tree, overrides)
+    """One trial; :func:`run_trial` compiles the tree before any worker starts."""
     result = run_trial(tree, args.suite, out, seed=args.seed, episodes=args.episodes,
                        workers=args.workers, backend=args.backend, address=args.address,
-                       resume=args.resume, snapshots=args.snapshots, overrides=overrides,
-                       progress=not args.no_progress, label=label)
+                       resume=args.resume, force_resume=args.force_resume,
+                       episode_timeout=args.episode_timeout, snapshots=args.snapshots,
+                       overrides=dict(args.overrides), progress=not args.no_progress,
+                       label=label)
     return result.summary
 
 
@@ -145,18 +166,22 @@ def cmd_ablate(args) -> int:
     trees = [(v, _tree_path(v.tree)) for v in reporting.ABLATION]
     for _, tree in trees:  # every tree must compile before the first episode runs
         _check_tree(tree, dict(args.overrides))
-    if out.is_dir() and any(out.iterdir()) and not args.resume:
+    resume = args.resume or args.force_resume
+    if out.is_dir() and any(p.name != ".lock" for p in out.iterdir()) and not resume:
         raise InputError(f"output folder {out} already holds results; use --resume to "
                          f"continue that ablation, or another --out", str(out), code="out-exists")
-    runs = {}
-    for variant, tree in trees:
-        sub = out / variant.key
-        resume = args.resume and (sub / "run.json").is_file()
-        run_args = argparse.Namespace(**{**vars(args), "resume": resume})
-        _run(run_args, tree, sub, label=variant.key)
-        runs[variant.key] = reporting.load(sub, variant.label)
-    suite = next(iter(runs.values())).summary["suite"]
-    result = reporting.write_ablation(runs, suite, out)
+    ensure_writable_dir(out)
+    with FolderLock(out):  # one live ablation per folder (each variant locks its own too)
+        runs = {}
+        for variant, tree in trees:
+            sub = out / variant.key
+            started = (sub / "run.json").is_file()
+            run_args = argparse.Namespace(**{**vars(args), "resume": args.resume and started,
+                                             "force_resume": args.force_resume and started})
+            _run(run_args, tree, sub, label=variant.key)
+            runs[variant.key] = reporting.load(sub, variant.label)
+        suite = next(iter(runs.values())).summary["suite"]
+        result = reporting.write_ablation(runs, suite, out)
     print(result["markdown"], end="")
     print(f"wrote {out / 'table2.md'}, {out / 'table2.json'} and {out / 'failure_causes.png'}",
           file=sys.stderr)

@@ -19,7 +19,7 @@ distance_to_goal     distance from the final position to the nearest view point
 feasible             the scenes module's feasibility flag for the episode
 final_state          the executive state at the end (``/exec/state``)
 failure_cause        one of the six causes (:mod:`consistnav_bt.trials.causes`); null on error
-error                null, or ``{"message": ..., "traceback": ...}``
+error                null, or ``{"message": ..., "traceback": ..., "kind": ...}`` (below)
 candidates           candidate-memory statistics at the end: ``count``, ``true_target``
                      (candidates on a true target instance), ``false`` (the rest),
                      ``failed`` (failure flag set), ``max_confidence``, ``active``
@@ -45,6 +45,22 @@ timings              seconds: ``total``, ``setup`` (compile, world, stack), ``ti
   ``{instance_id, category, distance, is_target}``, or null;
 - ``frontiers_remaining``: frontiers left when the episode ended (null if unknown).
 
+``error.kind`` says what went wrong (:data:`ERROR_KINDS`):
+
+- ``exception``: the episode function raised; ``traceback`` is Python's;
+- ``worker-died``: the worker process ended mid-episode (``os._exit``, a native crash, a
+  kill); ``traceback`` says how it ended (exit code or signal);
+- ``episode-timeout``: the episode ran past ``--episode-timeout``; its worker was killed
+  and replaced. The message starts with ``episode-timeout:``.
+
+Whatever the kind, an error record is a fault of the software, not an outcome of the
+navigation: it counts in ``errors`` and is left out of SR, SPL and the causes (the
+navigation's own ``timeout`` cause is the step budget running out, something else).
+
+:func:`check_record` is what readers (``report``, ``render``, ``--resume``) apply to each
+line: a record of the wrong shape (a missing field, ``"success": "yes"``) is refused with
+the field's name, rather than counted wrongly.
+
 Everything except ``timings`` is a pure function of (tree, suite, seed, episode id), so
 records from any backend and worker count compare equal once ``timings`` is dropped
 (:func:`comparable`).
@@ -52,9 +68,12 @@ records from any backend and worker count compare equal once ``timings`` is drop
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
+
+from consistnav_bt.trials.causes import CAUSES
 
 RECORD_FIELDS: tuple[str, ...] = (
     "episode_id", "scene", "scene_seed", "target", "seed", "success", "spl", "steps",
@@ -122,13 +141,22 @@ def jsonable(value: Any) -> Any:
     return f if math.isfinite(f) else None
 
 
+#: The kinds of error record (``error.kind``; see the module docstring).
+EXCEPTION, WORKER_DIED, EPISODE_TIMEOUT = "exception", "worker-died", "episode-timeout"
+ERROR_KINDS: tuple[str, ...] = (EXCEPTION, WORKER_DIED, EPISODE_TIMEOUT)
+
+
 def error_record(task: Any, message: str, traceback: str | None, max_steps: int = 0,
-                 timings: dict | None = None) -> dict:
-    """The record of an episode that raised or whose worker died (``error`` set, no cause)."""
+                 timings: dict | None = None, kind: str = EXCEPTION) -> dict:
+    """The record of an episode that raised, whose worker died or that timed out
+    (``error`` set, no cause)."""
+    if kind not in ERROR_KINDS:
+        raise ValueError(f"unknown error kind {kind!r}; expected one of {ERROR_KINDS}")
     return EpisodeRecord(
         episode_id=task.episode_id, scene=task.scene, scene_seed=task.scene_seed,
         target=task.target, seed=task.seed, max_steps=max_steps,
-        error={"message": message, "traceback": traceback}, timings=timings or {},
+        error={"message": message, "traceback": traceback, "kind": kind},
+        timings=timings or {},
     ).to_dict()
 
 
@@ -137,10 +165,103 @@ def is_error(record: dict) -> bool:
     return record.get("error") is not None
 
 
+def error_kind(record: dict) -> str | None:
+    """The record's ``error.kind`` (None for a non-error record; ``exception`` for an error
+    record written before kinds existed)."""
+    error = record.get("error")
+    if error is None:
+        return None
+    return error.get("kind") or EXCEPTION
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _nonneg(v: Any) -> bool:
+    return _is_num(v) and v >= 0
+
+
+#: Per field: (accepts the value?, what it must be). ``None`` is accepted where "or null".
+_FIELD_RULES: dict[str, tuple[Any, str]] = {
+    "episode_id": (lambda v: isinstance(v, str) and v != "", "a non-empty string"),
+    "scene": (lambda v: isinstance(v, str), "a string"),
+    "scene_seed": (lambda v: v is None or _is_int(v), "an integer or null"),
+    "target": (lambda v: isinstance(v, str), "a string"),
+    "seed": (_is_int, "an integer"),
+    "success": (lambda v: v is None or isinstance(v, bool), "true, false or null"),
+    "spl": (lambda v: v is None or (_is_num(v) and 0.0 <= v <= 1.0), "a number in [0, 1] or null"),
+    "steps": (lambda v: _is_int(v) and v >= 0, "a non-negative integer"),
+    "max_steps": (lambda v: _is_int(v) and v >= 0, "a non-negative integer"),
+    "stopped": (lambda v: isinstance(v, bool), "true or false"),
+    "path_length": (lambda v: v is None or _nonneg(v), "a non-negative number or null"),
+    "geodesic": (lambda v: v is None or _nonneg(v), "a non-negative number or null"),
+    "distance_to_goal": (lambda v: v is None or _nonneg(v), "a non-negative number or null"),
+    "feasible": (lambda v: v is None or isinstance(v, bool), "true, false or null"),
+    "final_state": (lambda v: v is None or isinstance(v, str), "a string or null"),
+    "failure_cause": (lambda v: v is None or v in CAUSES,
+                      f"one of {', '.join(CAUSES)}, or null"),
+    "error": (lambda v: v is None or (
+        isinstance(v, dict) and isinstance(v.get("message"), str)
+        and (v.get("traceback") is None or isinstance(v.get("traceback"), str))
+        and v.get("kind", EXCEPTION) in ERROR_KINDS),
+        f"null or {{\"message\": text, \"traceback\": text or null, \"kind\": "
+        f"{' | '.join(ERROR_KINDS)}}}"),
+    "candidates": (lambda v: isinstance(v, dict), "an object"),
+    "evidence": (lambda v: isinstance(v, dict) and (
+        v.get("stop_nearest") is None or isinstance(v.get("stop_nearest"), dict)),
+        "an object (its stop_nearest an object or null)"),
+    "state_steps": (lambda v: isinstance(v, dict), "an object"),
+    "transitions": (lambda v: isinstance(v, list), "a list"),
+    "timings": (lambda v: isinstance(v, dict), "an object"),
+}
+
+
+def check_record(record: Any) -> tuple[str | None, str] | None:
+    """``None`` for a well-formed record, else ``(field, problem)`` for its first problem.
+
+    ``field`` is None when the problem is the record as a whole (not an object). Checks:
+    every field of :data:`RECORD_FIELDS` is present with its type (``success`` is a JSON
+    boolean, not ``"yes"``), and a non-error record has a ``success`` and a
+    ``failure_cause`` that agree (``success`` true exactly when the cause is ``success``).
+    """
+    if not isinstance(record, dict):
+        return None, f"an episode record is a JSON object, not {type(record).__name__}"
+    missing = [name for name in RECORD_FIELDS if name not in record]
+    if missing:
+        shown = ", ".join(missing[:4]) + (", ..." if len(missing) > 4 else "")
+        return None, (f"the record lacks {len(missing)} of the {len(RECORD_FIELDS)} fields "
+                      f"({shown}); episode records are written by 'consistnav-bt trial'")
+    for name in RECORD_FIELDS:
+        accepts, wanted = _FIELD_RULES[name]
+        value = record[name]
+        if not accepts(value):
+            return name, f"{name} must be {wanted}, not {_shown(value)}"
+    if record["error"] is None:
+        if record["success"] is None:
+            return "success", "success is null but error is null too: a finished episode has true or false"
+        if record["failure_cause"] is None:
+            return "failure_cause", ("failure_cause is null but error is null too: a finished "
+                                     "episode has one of the six causes")
+        if record["success"] != (record["failure_cause"] == "success"):
+            return "failure_cause", (f"failure_cause {record['failure_cause']!r} disagrees with "
+                                     f"success {str(record['success']).lower()}")
+    return None
+
+
+def _shown(value: Any) -> str:
+    text = json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else str(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def comparable(record: dict) -> dict:
     """The record without ``timings`` (and without an error's traceback, whose frames name
     the process): what must be identical across backends and worker counts."""
     out = {k: v for k, v in record.items() if k != "timings"}
     if out.get("error"):
-        out["error"] = {"message": out["error"].get("message")}
+        out["error"] = {"message": out["error"].get("message"), "kind": error_kind(record)}
     return out

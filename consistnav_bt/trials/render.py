@@ -24,6 +24,7 @@ import numpy as np
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.states import STATES
+from consistnav_bt.trials.store import ensure_writable_dir
 from consistnav_bt.trials.trace import read_trace
 
 #: A colour per executive state (SEARCH blue ... SUCCESS green, FAILOVER red).
@@ -144,12 +145,22 @@ def render_episode(run_dir: str | Path, episode_id: str, out: str | Path, fps: i
         raise InputError("mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); "
                          "or write a .gif or a .png", str(out), code="missing-ffmpeg")
     trace = read_trace(run_dir, episode_id)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    ensure_writable_dir(out.parent, "-o")
+    try:
+        return _write(trace, out, suffix, fps, record)
+    except OSError as exc:
+        raise InputError(f"cannot write {out}: {exc.strerror or exc}", str(out),
+                         code="bad-out") from None
+
+
+def _write(trace: dict, out: Path, suffix: str, fps: int, record: dict | None) -> Path:
     if suffix == ".png":
-        draw(trace, None, record).savefig(out, dpi=120)
         import matplotlib.pyplot as plt
 
-        plt.close("all")
+        try:
+            draw(trace, None, record).savefig(out, dpi=120)
+        finally:
+            plt.close("all")
         return out
     import imageio.v2 as imageio
 

@@ -21,7 +21,8 @@ from pathlib import Path
 from consistnav_bt.trials import analysis
 from consistnav_bt.trials.causes import CAUSES, LABELS
 from consistnav_bt.trials.metrics import per_category, summarize
-from consistnav_bt.trials.store import load_run, write_json_atomic
+from consistnav_bt.trials.record import EPISODE_TIMEOUT, error_kind
+from consistnav_bt.trials.store import ensure_writable_dir, load_run, write_json_atomic
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,23 @@ def load(path: str | Path, label: str | None = None) -> Run:
     return Run(label or run.get("tree", path.name), path, run, records, summary)
 
 
+def error_kinds(records: list[dict]) -> dict[str, int]:
+    """``{kind: count}`` of the error records (``exception``, ``worker-died``,
+    ``episode-timeout``), sorted by kind; empty for a run without errors."""
+    counts: dict[str, int] = {}
+    for r in records:
+        kind = error_kind(r)
+        if kind is not None:
+            counts[kind] = counts.get(kind, 0) + 1
+    return dict(sorted(counts.items()))
+
+
+def errors_cell(records: list[dict], errors: int) -> str:
+    """The Errors column: the count, and how many of them timed out (``3 (1 timed out)``)."""
+    timeouts = error_kinds(records).get(EPISODE_TIMEOUT, 0)
+    return f"{errors} ({timeouts} timed out)" if timeouts else str(errors)
+
+
 def pct(x: float | None) -> str:
     """A fraction as a percentage with two decimals (``-`` for None), as in the paper."""
     return "-" if x is None else f"{100.0 * x:.2f}"
@@ -86,6 +104,7 @@ def ablation_rows(runs: dict[str, Run]) -> list[dict]:
         rows.append({"variant": v.label, "key": v.key, "pcm": v.pcm, "fsec": v.fsec,
                      "saac": v.saac, "sr": s["sr"], "spl": s["spl"],
                      "episodes": s["episodes"], "errors": s["errors"],
+                     "error_kinds": error_kinds(runs[v.key].records),
                      "failure_causes": s["failure_causes"]})
     return rows
 
@@ -107,7 +126,10 @@ def ablation_markdown(rows: list[dict], suite: str) -> str:
                      f"{_mark(r['saac'])} | {sr} | {spl} |")
     errors = sum(r["errors"] for r in rows)
     if errors:
-        lines += ["", f"{errors} episode(s) ended in an error and are left out of SR and SPL."]
+        timeouts = sum(r.get("error_kinds", {}).get(EPISODE_TIMEOUT, 0) for r in rows)
+        lines += ["", f"{errors} episode(s) ended in an error"
+                      f"{f' ({timeouts} ran past --episode-timeout)' if timeouts else ''} "
+                      f"and are left out of SR and SPL."]
     return "\n".join(lines) + "\n"
 
 
@@ -119,7 +141,8 @@ def comparison_markdown(runs: list[Run]) -> str:
     for r in runs:
         s = r.summary
         causes = " | ".join(pct(s["failure_causes"][c]) for c in CAUSES)
-        lines.append(f"| {r.label} | {s['suite']} | {s['episodes']} | {s['errors']} | "
+        lines.append(f"| {r.label} | {s['suite']} | {s['episodes']} | "
+                     f"{errors_cell(r.records, s['errors'])} | "
                      f"{pct(s['sr'])} | {pct(s['spl'])} | {causes} |")
     cats = sorted({t for r in runs for t in per_category(r.records)})
     if cats:
@@ -222,12 +245,12 @@ def write_report(dirs: list[str | Path], out: str | Path) -> dict:
     for i, r in enumerate(runs):  # two runs of one tree: tell them apart by folder
         if labels.count(r.label) > 1:
             r.label = f"{r.label} ({r.path.name})"
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = ensure_writable_dir(out, "-o")
     md = "# Trial report\n\n" + comparison_markdown(runs) + "\n" + analysis_markdown(runs) + \
         "\n![failure causes](failure_causes.png)\n"
     (out / "report.md").write_text(md, encoding="utf-8")
     data = {"runs": [{"label": r.label, "path": str(r.path), "summary": r.summary,
+                      "error_kinds": error_kinds(r.records),
                       "per_category": per_category(r.records),
                       "stop_mix": analysis.stop_mix(r.records)} for r in runs],
             "paired": [{"a": runs[0].label, "b": r.label, **analysis.paired(runs[0].records, r.records)}
@@ -239,7 +262,7 @@ def write_report(dirs: list[str | Path], out: str | Path) -> dict:
 
 def write_ablation(runs: dict[str, Run], suite: str, out: str | Path) -> dict:
     """``table2.md``, ``table2.json`` and ``failure_causes.png`` for an ablation folder."""
-    out = Path(out)
+    out = ensure_writable_dir(out)
     rows = ablation_rows(runs)
     md = ablation_markdown(rows, suite)
     (out / "table2.md").write_text(md, encoding="utf-8")

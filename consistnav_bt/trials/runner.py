@@ -10,11 +10,16 @@ It
 
 1. loads the suite (:mod:`~consistnav_bt.trials.suite`) and plans its episodes
    (:mod:`~consistnav_bt.trials.plan`; ``episodes`` keeps the first N);
-2. opens the results folder (:mod:`~consistnav_bt.trials.store`): a new run, or with
-   ``resume`` the same run's finished records, whose episodes are skipped;
-3. runs the rest on a backend (:mod:`~consistnav_bt.trials.backends`), appending each
-   record as it arrives and advancing the progress bar;
-4. writes ``summary.json`` over the planned episodes (:mod:`~consistnav_bt.trials.metrics`).
+2. compiles the tree (so a bad tree fails before any worker starts) and builds the run's
+   identity from it (:mod:`~consistnav_bt.trials.identity`: every input file's digest,
+   the compiled params, the config, the run hash);
+3. opens and locks the results folder (:mod:`~consistnav_bt.trials.store`): a new run,
+   or with ``resume`` the same run's finished records, whose episodes are skipped (a
+   resume whose identity changed is refused unless ``force_resume``);
+4. runs the rest on a backend (:mod:`~consistnav_bt.trials.backends`), each episode within
+   ``episode_timeout`` seconds, appending each record as it arrives and advancing the
+   progress bar;
+5. writes ``summary.json`` over the planned episodes (:mod:`~consistnav_bt.trials.metrics`).
 
 The episode itself is injectable: ``episode_fn(task, context) -> fields`` (see
 :mod:`~consistnav_bt.trials.worker`). The default,
@@ -26,23 +31,20 @@ module's episode sampler. Tests and benchmarks pass the synthetic ones
 
 from __future__ import annotations
 
-import hashlib
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from consistnav_bt import paths
 from consistnav_bt.errors import InputError
+from consistnav_bt.trials import identity as ident
 from consistnav_bt.trials import plan as planning
-from consistnav_bt.trials.backends import BACKENDS, run_backend
+from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT, run_backend
 from consistnav_bt.trials.causes import CauseParams
 from consistnav_bt.trials.episode import default_episode_fn
 from consistnav_bt.trials.metrics import summarize
 from consistnav_bt.trials.progress import TrialProgress
-from consistnav_bt.trials.record import jsonable
 from consistnav_bt.trials.store import ResultStore
 from consistnav_bt.trials.suite import Suite, load_suite
 from consistnav_bt.trials.worker import EpisodeContext, EpisodeFn
@@ -61,53 +63,45 @@ class TrialResult:
     seconds: float
 
 
-def tree_name(tree_path: Path) -> str:
-    """The tree's ``name:`` (TREE_FORMAT.md), or the file's stem if it has none."""
-    try:
-        data = yaml.safe_load(tree_path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
-        data = None
-    name = data.get("name") if isinstance(data, dict) else None
-    return str(name) if isinstance(name, str) and name else tree_path.stem
+def compile_tree(tree_path: Path, overrides: dict) -> tuple[Any, Any]:
+    """``(compiled tree, registry)``: the tree compiled with ``overrides`` against the
+    registry of this process (built-in and ``--home`` behaviours); a bad tree raises its
+    :class:`~consistnav_bt.tree.TreeError`."""
+    from consistnav_bt.tree import compile_file, load_registry
+
+    registry = load_registry()
+    return compile_file(tree_path, overrides=dict(overrides), registry=registry), registry
 
 
-def file_digest(path: Path) -> str:
-    """sha256 of a file's bytes."""
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def function_name(fn: Any) -> str:
-    """``module.qualname`` of a function (recorded in ``run.json``)."""
-    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
-
-
-def identity(tree_path: Path, suite: Suite, seed: int, overrides: dict, episode_fn: Any) -> dict:
-    """``run.json``: what a resumed run must match (:data:`~consistnav_bt.trials.store.IDENTITY_KEYS`)."""
-    return {
-        "tree": tree_name(tree_path),
-        "tree_path": str(tree_path),
-        "tree_digest": file_digest(tree_path),
-        "suite": suite.name,
-        "suite_path": str(suite.path),
-        "suite_digest": suite.digest,
-        "seed": seed,
-        "overrides": jsonable(dict(sorted(overrides.items()))),
-        "episode_fn": function_name(episode_fn),
-    }
+def identity(tree_path: Path, suite: Suite, seed: int, overrides: dict, episode_fn: Any,
+             options: dict | None = None, config: dict | None = None) -> dict:
+    """``run.json``'s identity of a run (:func:`consistnav_bt.trials.identity.build`)."""
+    compiled, registry = compile_tree(tree_path, overrides)
+    return ident.build(tree_path, compiled, registry, suite, seed, overrides, episode_fn,
+                       options=options, config=config)
 
 
 def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | Path, *,
               seed: int | None = None, episodes: int | None = None, workers: int = 1,
               backend: str = "local", address: str | None = None, resume: bool = False,
+              force_resume: bool = False,
+              episode_timeout: float | None = DEFAULT_EPISODE_TIMEOUT,
               snapshots: str = "none", overrides: dict | None = None,
               episode_fn: EpisodeFn = default_episode_fn,
               sampler: planning.Sampler = planning.default_sampler,
               options: dict | None = None, cause_params: CauseParams | None = None,
-              progress: bool = True, label: str | None = None) -> TrialResult:
+              progress: bool = True, label: str | None = None,
+              config: dict | None = None) -> TrialResult:
     """Run a trial (see the module docstring); returns its :class:`TrialResult`.
 
+    ``episode_timeout``: seconds an episode may run before its worker is killed and it
+    becomes an ``episode-timeout`` error record (None: no limit). ``force_resume``: resume
+    even though the run's inputs, config or params changed (recorded in ``run.json``).
+    ``config``: more settings of the stack, recorded and compared under ``config`` in
+    ``run.json`` (:func:`consistnav_bt.trials.identity.config_section`).
+
     Raises :class:`~consistnav_bt.errors.InputError` (one line) for a bad suite, a missing
-    tree, an occupied ``out_dir`` without ``resume``, or a ``resume`` of a different run.
+    tree, an occupied or locked ``out_dir``, or a ``resume`` of a different run.
     """
     t0 = time.perf_counter()
     tree_path = Path(tree_path)
@@ -123,12 +117,16 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
         raise InputError(f"--workers must be at least 1, not {workers}", code="bad-option")
     if episodes is not None and episodes < 1:
         raise InputError(f"--episodes must be at least 1, not {episodes}", code="bad-option")
+    if episode_timeout is not None and not float(episode_timeout) > 0:
+        raise InputError(f"--episode-timeout must be a positive number of seconds, not "
+                         f"{episode_timeout}", code="bad-option")
     suite = suite if isinstance(suite, Suite) else load_suite(suite)
     seed = suite.seed if seed is None else int(seed)
     overrides = dict(overrides or {})
 
-    run_id = identity(tree_path, suite, seed, overrides, episode_fn)
-    store = ResultStore.open(out_dir, run_id, resume=resume)
+    run_id = identity(tree_path, suite, seed, overrides, episode_fn, options=options,
+                      config=config)
+    store = ResultStore.open(out_dir, run_id, resume=resume, force_resume=force_resume)
     try:
         tasks = planning.plan_trial(suite, seed, limit=episodes, sampler=sampler)
         planned = {t.episode_id for t in tasks}
@@ -147,7 +145,7 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
                 bar.update(record)
 
             run_backend(backend, todo, episode_fn, context, on_result, workers=workers,
-                        address=address)
+                        address=address, episode_timeout=episode_timeout)
         order = {t.episode_id: t.index for t in tasks}
         records = sorted((r for r in store.records if r["episode_id"] in planned),
                          key=lambda r: order[r["episode_id"]])

@@ -2,11 +2,17 @@
 
 Layout of ``DIR``::
 
-    run.json         what was run: tree, suite, seed, overrides (checked on --resume)
+    .lock            held (flock) by the live run, with its pid (:mod:`~consistnav_bt.trials.lock`)
+    run.json         what was run: definition, inputs and their digests, the run hash
+                     (:mod:`~consistnav_bt.trials.identity`), and the resumes
     episodes.jsonl   one JSON line per finished episode, in the order they finished
     summary.json     written at the end (and rewritten by a resume)
     traces/          per-episode trajectories for `consistnav-bt render`
     snapshots/       per-episode tick snapshots (--snapshots failures|all)
+
+**One live run per folder.** :meth:`ResultStore.open` takes the folder's lock first and
+:meth:`ResultStore.close` releases it; a second run on a held folder is refused
+(``error[run-locked]``, naming the holder's pid).
 
 **Atomic appends.** :meth:`ResultStore.append` writes one whole line with a single
 ``write`` on a file opened ``O_APPEND``, then ``flush`` and ``fsync``, before the runner
@@ -15,30 +21,57 @@ partial write). :meth:`ResultStore.open` reads the file back, drops such a torn 
 (truncating the file to the last complete line), and the runner skips every episode id that
 is already there: nothing is lost (a torn episode runs again) and nothing is duplicated.
 If an id appears twice anyway (two runs appending to one folder by hand), the first wins.
+Every complete line is checked (:func:`~consistnav_bt.trials.record.check_record`): a
+line of the wrong shape is refused with its line and column, never counted.
 
-**Identity.** ``run.json`` holds the tree, the suite and the seed. A folder that already holds
-a run is refused without ``--resume``; ``--resume`` with a different tree, suite, seed or
-``--set`` is refused too, each with a one-line message saying what to do.
+**Identity.** ``run.json`` holds the run's identity. A folder that already holds a run is
+refused without ``--resume``. ``--resume`` with a different tree, suite, seed, ``--set`` or
+episode function is refused; so is a resume whose inputs (tree files, leaf code, suite,
+scene specs, package code), config or compiled params changed since the run started, with
+one line naming the first change. ``--force-resume`` resumes anyway after such a change
+(never after a definition change) and records it in ``run.json``'s ``resumes`` list, with
+the changes and how many records came before; the identity in ``run.json`` becomes the new
+one, the one later records were made with.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import tempfile
+import time
 from pathlib import Path
 
 from consistnav_bt.errors import InputError
+from consistnav_bt.trials import identity as ident
+from consistnav_bt.trials.jsonpos import line_col, top_level_offsets
+from consistnav_bt.trials.lock import LOCK_FILE, FolderLock
+from consistnav_bt.trials.record import check_record
 
 RUN_FILE = "run.json"
 EPISODES_FILE = "episodes.jsonl"
 SUMMARY_FILE = "summary.json"
 
-#: The ``run.json`` keys a resumed run must match, and the option that sets each.
-IDENTITY_KEYS: dict[str, str] = {
-    "tree": "--tree", "tree_digest": "--tree (the file changed since)",
-    "suite": "--suite", "suite_digest": "--suite (the file changed since)",
-    "seed": "--seed", "overrides": "--set",
-}
+#: Files of a run folder that do not make it "hold results" (the lock of a run that died
+#: before writing run.json).
+_BOOKKEEPING = {LOCK_FILE}
+
+
+def ensure_writable_dir(path: str | Path, option: str = "--out") -> Path:
+    """Create ``path`` (and its parents) and check a file can be written in it; a place
+    that cannot hold files (``/proc/x``, a read-only disk, a path through a file) is
+    ``error[bad-out]`` naming the path and the reason."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path} is a file, not a folder", str(path), code="bad-out")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".probe-"):
+            pass
+    except OSError as exc:
+        raise InputError(f"cannot write to {option} {path}: {exc.strerror or exc}; give a "
+                         f"folder you can write to", str(path), code="bad-out") from None
+    return path
 
 
 def write_json_atomic(path: Path, data: object) -> None:
@@ -73,15 +106,26 @@ def read_jsonl(path: Path, repair: bool = False) -> list[dict]:
             good_bytes += len(raw) + 1
             continue
         try:
-            rec = json.loads(raw)
-            if not isinstance(rec, dict) or "episode_id" not in rec:
-                raise ValueError("not an episode record")
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError("the line is not UTF-8 text; fix or remove this line", str(path),
+                             i + 1, exc.start + 1, code="bad-results") from None
+        try:
+            rec = json.loads(text)
         except ValueError as exc:
             if i == len(lines) - 1 and not tail:
                 torn = True
                 break
-            raise InputError(f"corrupt episode record ({exc}); fix or remove this line",
-                             str(path), i + 1, 1, code="bad-results") from None
+            col = getattr(exc, "colno", 1)
+            msg = getattr(exc, "msg", str(exc))
+            raise InputError(f"corrupt episode record (not JSON: {msg}); fix or remove this line",
+                             str(path), i + 1, col, code="bad-results") from None
+        problem = check_record(rec)
+        if problem is not None:
+            field, message = problem
+            col = top_level_offsets(text).get(field, 0) + 1 if field else 1
+            raise InputError(f"bad episode record: {message}; fix or remove this line",
+                             str(path), i + 1, col, code="bad-record")
         records.append(rec)
         good_bytes += len(raw) + 1
     if torn and repair:
@@ -112,19 +156,41 @@ class ResultStore:
         self.records = records
         self._ids = {r["episode_id"] for r in records}
         self._fd: int | None = None
+        self._lock: FolderLock | None = None
 
     @classmethod
-    def open(cls, root: str | Path, identity: dict, resume: bool = False) -> "ResultStore":
-        """Open ``root`` for a run with ``identity`` (the ``run.json`` content).
+    def open(cls, root: str | Path, identity: dict, resume: bool = False,
+             force_resume: bool = False) -> "ResultStore":
+        """Open ``root`` for a run with ``identity`` (:func:`consistnav_bt.trials.identity.build`).
 
         A new or empty folder starts a run. A folder holding a run needs ``resume`` and the
-        same identity; its finished records are read back (:attr:`records`).
+        same identity (``force_resume``: the same definition; see the module docstring);
+        its finished records are read back (:attr:`records`). The folder is locked until
+        :meth:`close`.
         """
         root = Path(root)
+        resume = resume or force_resume
         if root.exists() and not root.is_dir():
             raise InputError(f"--out {root} is a file, not a folder", str(root), code="bad-out")
-        occupied = root.is_dir() and any(root.iterdir())
         run_file = root / RUN_FILE
+        if resume and not root.is_dir():
+            raise InputError(f"nothing to resume in {root}; run without --resume to start",
+                             str(root), code="bad-resume")
+        ensure_writable_dir(root)
+        lock = FolderLock(root).acquire()
+        try:
+            records = cls._prepare(root, run_file, identity, resume, force_resume)
+        except BaseException:
+            lock.release()
+            raise
+        store = cls(root, identity, records)
+        store._lock = lock
+        return store
+
+    @staticmethod
+    def _prepare(root: Path, run_file: Path, identity: dict, resume: bool,
+                 force_resume: bool) -> list[dict]:
+        occupied = any(p.name not in _BOOKKEEPING for p in root.iterdir())
         if occupied and not resume:
             raise InputError(f"output folder {root} already holds results; use --resume to "
                              f"continue that run, or another --out", str(root), code="out-exists")
@@ -136,24 +202,33 @@ class ResultStore:
                              str(root), code="bad-resume")
         records: list[dict] = []
         if resume:
-            try:
-                previous = json.loads(run_file.read_text(encoding="utf-8"))
-            except ValueError as exc:
-                raise InputError(f"unreadable {RUN_FILE} ({exc})", str(run_file),
-                                 code="bad-resume") from None
-            for key, option in IDENTITY_KEYS.items():
-                if previous.get(key) != identity.get(key):
-                    raise InputError(
-                        f"cannot resume: {root} was run with {key} {previous.get(key)!r}, "
-                        f"not {identity.get(key)!r}; resume with the same {option}, or use "
-                        f"another --out", str(run_file), code="bad-resume")
+            previous = read_run_file(run_file)
+            different = ident.definition_changes(previous, identity)
+            if different:
+                key, option = different[0]
+                raise InputError(
+                    f"cannot resume: {root} was run with {key} {previous.get(key)!r}, "
+                    f"not {identity.get(key)!r}; resume with the same {option}, or use "
+                    f"another --out", str(run_file), code="bad-resume")
+            changed = ident.changes(previous, identity)
             records = dedupe(read_jsonl(root / EPISODES_FILE, repair=True))
+            history = list(previous.get("resumes") or [])
+            if changed and not force_resume:
+                more = (f" (and {len(changed) - 1} more: {'; '.join(changed[1:3])}"
+                        f"{'; ...' if len(changed) > 3 else ''})" if len(changed) > 1 else "")
+                raise InputError(f"cannot resume: {changed[0]}{more}; use a new --out or "
+                                 f"--force-resume", str(run_file), code="bad-resume")
+            history.append({"at": _now(), "pid": os.getpid(), "forced": bool(changed),
+                            "records_before": len(records), "changes": changed,
+                            "previous_run_hash": previous.get("run_hash")})
+            write_json_atomic(run_file, {**(identity if changed else previous),
+                                         "started": previous.get("started"),
+                                         "resumes": history})
         else:
-            root.mkdir(parents=True, exist_ok=True)
-            write_json_atomic(run_file, identity)
+            write_json_atomic(run_file, {**identity, "started": _now(), "resumes": []})
         for sub in ("traces", "snapshots"):
             (root / sub).mkdir(exist_ok=True)
-        return cls(root, identity, records)
+        return records
 
     @property
     def episodes_path(self) -> Path:
@@ -185,9 +260,65 @@ class ResultStore:
         return path
 
     def close(self) -> None:
+        """Close ``episodes.jsonl`` and release the folder's lock (idempotent)."""
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
+#: ``run.json`` keys a reader relies on, and what each must be.
+_RUN_KEYS: dict[str, tuple[type, str]] = {"tree": (str, "a string (the tree's name)"),
+                                          "suite": (str, "a string (the suite's name)")}
+
+
+def read_run_file(path: str | Path) -> dict:
+    """``run.json`` read and checked: a JSON object whose ``tree`` and ``suite`` are strings.
+
+    Anything else (not JSON, an empty file, a list, ``"tree": 5``) is one positioned line,
+    ``run.json:LINE:COL: error[bad-run]: ...``.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read {RUN_FILE}: {exc.strerror or exc}", str(path),
+                         code="bad-run") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, col = line_col(data[:exc.start].decode("utf-8", "replace"), exc.start)
+        raise InputError(f"{RUN_FILE} is not UTF-8 text", str(path), line, col,
+                         code="bad-run") from None
+    if not text.strip():
+        raise InputError(f"{RUN_FILE} is empty (the run was killed while writing it?); "
+                         f"use a new --out, or restore it", str(path), 1, 1, code="bad-run")
+    try:
+        run = json.loads(text)
+    except ValueError as exc:
+        raise InputError(f"{RUN_FILE} is not valid JSON ({getattr(exc, 'msg', exc)}); "
+                         f"restore it, or use a new --out", str(path),
+                         getattr(exc, "lineno", 1), getattr(exc, "colno", 1),
+                         code="bad-run") from None
+    if not isinstance(run, dict):
+        line, col = line_col(text, len(text) - len(text.lstrip()))
+        raise InputError(f"{RUN_FILE} must be a JSON object (the run's identity), not "
+                         f"{type(run).__name__}", str(path), line, col, code="bad-run")
+    for key, (typ, wanted) in _RUN_KEYS.items():
+        if key not in run:
+            raise InputError(f"{RUN_FILE} lacks '{key}'; it must hold the run's {key} name",
+                             str(path), 1, 1, code="bad-run")
+        if not isinstance(run[key], typ):
+            line, col = line_col(text, top_level_offsets(text).get(key, 0))
+            raise InputError(f"{RUN_FILE}: '{key}' must be {wanted}, not "
+                             f"{json.dumps(run[key])[:40]}", str(path), line, col, code="bad-run")
+    return run
 
 
 def load_run(root: str | Path) -> tuple[dict, list[dict]]:
@@ -197,5 +328,5 @@ def load_run(root: str | Path) -> tuple[dict, list[dict]]:
     if not run_file.is_file():
         raise InputError(f"{root} is not a trial folder (no {RUN_FILE})", str(root),
                          code="bad-results")
-    run = json.loads(run_file.read_text(encoding="utf-8"))
+    run = read_run_file(run_file)
     return run, dedupe(read_jsonl(root / EPISODES_FILE))

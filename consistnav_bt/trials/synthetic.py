@@ -13,8 +13,10 @@ same record.
   burning ``options["work"]`` rounds of a small numpy computation (CPU-bound, so worker
   scaling is measurable), or sleeping ``options["step_seconds"]``; then draws the outcome
   and the evidence the cause rules read.
-- Fault injection, from ``options["faults"]``: ``{"raise": [ids], "exit": [ids]}`` makes the
-  named episodes raise an exception, or end their worker process with ``os._exit(3)``.
+- Fault injection, from ``options["faults"]``: ``{"raise": [ids], "exit": [ids],
+  "block": [ids]}`` makes the named episodes raise an exception, end their worker process
+  with ``os._exit(3)``, or block for ever (a leaf stuck in a call that never returns: only
+  ``--episode-timeout`` ends it).
 """
 
 from __future__ import annotations
@@ -63,6 +65,12 @@ def _burn(rng: np.random.Generator, rounds: int) -> float:
     return acc
 
 
+def _block_forever() -> None:
+    """Never return (the ``block`` fault): sleep in a loop, as a stuck call would wait."""
+    while True:
+        time.sleep(3600)
+
+
 def synthetic_episode(task: Any, context: Any) -> dict:
     """Run a :class:`SyntheticSpec` (see the module docstring); returns the record fields."""
     opts = context.options or {}
@@ -72,6 +80,8 @@ def synthetic_episode(task: Any, context: Any) -> dict:
         raise RuntimeError(f"injected fault in episode {task.episode_id}")
     if task.episode_id in faults.get("exit", ()):
         os._exit(3)
+    if task.episode_id in faults.get("block", ()):
+        _block_forever()
     spec: SyntheticSpec = task.spec
     rng = np.random.default_rng(task.seed)
     max_steps = context.max_steps

@@ -20,7 +20,8 @@ so that worker processes and Ray can import it).
 
 A worker that dies outright (``os._exit``, a segfault in a native library, the OOM killer)
 cannot report anything; the backend notices the dead process and writes the error record
-itself (:func:`dead_worker_record`).
+itself (:func:`dead_worker_record`). An episode that runs past ``--episode-timeout`` cannot
+report either: the backend kills its worker and writes :func:`timeout_record`.
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from consistnav_bt.trials.causes import CauseParams, assign_cause
-from consistnav_bt.trials.record import RECORD_FIELDS, error_record, jsonable
+from consistnav_bt.trials.record import (EPISODE_TIMEOUT, EXCEPTION, RECORD_FIELDS, WORKER_DIED,
+                                         error_record, jsonable)
 
 
 @dataclass(frozen=True)
@@ -115,7 +117,7 @@ def run_guarded(episode_fn: EpisodeFn, task: Any, context: EpisodeContext) -> di
         record = finish_record(task, fields, context)
     except Exception as exc:  # noqa: BLE001 - an episode's failure must not end the run
         record = error_record(task, f"{type(exc).__name__}: {exc}", traceback.format_exc(),
-                              max_steps=context.max_steps)
+                              max_steps=context.max_steps, kind=EXCEPTION)
     timings = dict(record.get("timings") or {})
     timings["total"] = time.perf_counter() - t0
     timings["pid"] = os.getpid()
@@ -129,4 +131,19 @@ def dead_worker_record(task: Any, context: EpisodeContext, detail: str) -> dict:
     return error_record(task, message,
                         f"{message}: {detail}\n(no Python traceback: the process ended without raising; "
                         f"run the episode alone with --episodes and --workers 1 to investigate)",
-                        max_steps=context.max_steps)
+                        max_steps=context.max_steps, kind=WORKER_DIED)
+
+
+def timeout_record(task: Any, context: EpisodeContext, limit: float, detail: str) -> dict:
+    """The error record of an episode that ran past ``--episode-timeout`` (``limit`` seconds).
+
+    ``error.kind`` is ``episode-timeout`` and the message starts with it, so both a program
+    and a person reading ``episodes.jsonl`` see it; ``detail`` (the killed worker) goes to
+    the traceback field, keeping the message the same on every backend.
+    """
+    message = (f"{EPISODE_TIMEOUT}: episode {task.episode_id} ran longer than "
+               f"--episode-timeout {limit:g} s; its worker was killed and replaced")
+    return error_record(task, message,
+                        f"{message}: {detail}\n(no Python traceback: the episode was still "
+                        f"running; a leaf that blocks, or a budget too small for the episode)",
+                        max_steps=context.max_steps, kind=EPISODE_TIMEOUT)
