@@ -10,11 +10,17 @@ read-only or virtual file system such as ``/proc`` - is one line, exit 1::
 
 The file is written to a temporary name beside it and renamed, so a reader (or a killed
 run) never sees half a file.
+
+A command that writes into a *folder* the user named (``trial --out``, ``report -o``)
+checks it with :func:`check_output_dir`, which creates it (and its parents) first::
+
+    /proc/x: error[bad-out]: cannot write to --out /proc/x (No such file or directory); give --out a writable folder
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from consistnav_bt.errors import InputError
@@ -65,4 +71,21 @@ def write_output(path: str | os.PathLike, data: str | bytes, option: str = "-o")
         except OSError:
             pass
         raise _fail(p, f"cannot write {p} ({exc.strerror or exc})", option) from None
+    return p
+
+
+def check_output_dir(path: str | os.PathLike, option: str = "--out") -> Path:
+    """The output folder, created with its parents; :class:`InputError` ``bad-out`` if it
+    is a file, cannot be created, or cannot hold a file (checked with a scratch file)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{option} {p} is a file, not a folder; give {option} a writable folder",
+                         str(p), code="bad-out")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=p, prefix=".probe-"):
+            pass
+    except OSError as exc:
+        raise InputError(f"cannot write to {option} {p} ({exc.strerror or exc}); give {option} "
+                         f"a writable folder", str(p), code="bad-out") from None
     return p

@@ -119,3 +119,35 @@ def test_render_mp4_is_a_video_of_the_episode(tmp_path):
     reader.close()
     assert len(frames) >= 2 and frames[0].shape[0] % 16 == 0 and frames[0].shape[1] % 16 == 0
     assert not np.array_equal(frames[0], frames[-1])
+
+
+def test_an_episode_timeout_counts_as_an_error_and_the_report_says_it_timed_out(tmp_path):
+    suite = tmp_path / "s.yaml"
+    suite.write_text(SUITE)
+    tree = tmp_path / "t.yaml"
+    tree.write_text("version: 1\nname: t\nroot: Running\n")
+    blocked = "apartment-0002-e00"
+    result = run_trial(tree, suite, tmp_path / "run", workers=2, episode_timeout=2.0,
+                       episode_fn=synthetic_episode, sampler=synthetic_sampler, progress=False,
+                       options={"faults": {"block": [blocked], "raise": ["apartment-0003-e00"]}})
+    s = result.summary
+    assert (s["episodes"], s["errors"]) == (12, 2)
+    finished = [r for r in result.records if not r["error"]]
+    assert s["sr"] == pytest.approx(sum(r["success"] for r in finished) / 10)  # over the 10 others
+    report.write_report([tmp_path / "run"], tmp_path / "rep")
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert "| t | synth | 12 | 2 (1 timed out) |" in md
+    data = json.loads((tmp_path / "rep" / "report.json").read_text())
+    assert data["runs"][0]["error_kinds"] == {"episode-timeout": 1, "exception": 1}
+
+
+def test_render_of_a_truncated_trace_is_one_positioned_line(tmp_path):
+    make_trace(tmp_path)
+    path = trace_path(tmp_path, "ep-e00")
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])   # as a kill mid-write would, before the rename
+    with pytest.raises(InputError) as info:
+        render_episode(tmp_path, "ep-e00", tmp_path / "ep.png")
+    msg = str(info.value)
+    assert msg.startswith(f"{path}:1:") and "error[bad-trace]: the trace is truncated" in msg
+    assert not (tmp_path / "ep.png").exists()

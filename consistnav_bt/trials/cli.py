@@ -20,11 +20,11 @@ from pathlib import Path
 
 from consistnav_bt import paths
 from consistnav_bt.errors import InputError
+from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import report as reporting
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
 from consistnav_bt.trials.lock import FolderLock
 from consistnav_bt.trials.runner import SNAPSHOT_MODES, run_trial
-from consistnav_bt.trials.store import ensure_writable_dir
 
 
 def parse_set(text: str):
@@ -170,7 +170,7 @@ def cmd_ablate(args) -> int:
     if out.is_dir() and any(p.name != ".lock" for p in out.iterdir()) and not resume:
         raise InputError(f"output folder {out} already holds results; use --resume to "
                          f"continue that ablation, or another --out", str(out), code="out-exists")
-    ensure_writable_dir(out)
+    check_output_dir(out, "--out")
     with FolderLock(out):  # one live ablation per folder (each variant locks its own too)
         runs = {}
         for variant, tree in trees:

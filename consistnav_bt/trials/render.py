@@ -24,7 +24,7 @@ import numpy as np
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.states import STATES
-from consistnav_bt.trials.store import ensure_writable_dir
+from consistnav_bt.outputs import check_output
 from consistnav_bt.trials.trace import read_trace
 
 #: A colour per executive state (SEARCH blue ... SUCCESS green, FAILOVER red).
@@ -145,7 +145,7 @@ def render_episode(run_dir: str | Path, episode_id: str, out: str | Path, fps: i
         raise InputError("mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); "
                          "or write a .gif or a .png", str(out), code="missing-ffmpeg")
     trace = read_trace(run_dir, episode_id)
-    ensure_writable_dir(out.parent, "-o")
+    check_output(out, "-o")
     try:
         return _write(trace, out, suffix, fps, record)
     except OSError as exc:

@@ -11,6 +11,10 @@
 
 Numbers come from the records (``episodes.jsonl``), recomputed with the metrics module, so a
 partial run (killed, not yet resumed) reports what it has, and says how many episodes that is.
+Records are checked as they are read (:func:`consistnav_bt.trials.record.check_record`), so a
+``"success": "yes"`` is refused with its place, not counted. Errors are counted apart from
+SR and SPL; the Errors column says how many ran past ``--episode-timeout`` (:func:`errors_cell`)
+and ``report.json`` has each run's ``error_kinds``.
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ from consistnav_bt.trials import analysis
 from consistnav_bt.trials.causes import CAUSES, LABELS
 from consistnav_bt.trials.metrics import per_category, summarize
 from consistnav_bt.trials.record import EPISODE_TIMEOUT, error_kind
-from consistnav_bt.trials.store import ensure_writable_dir, load_run, write_json_atomic
+from consistnav_bt.outputs import check_output_dir
+from consistnav_bt.trials.store import load_run, write_json_atomic
 
 
 @dataclass(frozen=True)
@@ -245,7 +250,7 @@ def write_report(dirs: list[str | Path], out: str | Path) -> dict:
     for i, r in enumerate(runs):  # two runs of one tree: tell them apart by folder
         if labels.count(r.label) > 1:
             r.label = f"{r.label} ({r.path.name})"
-    out = ensure_writable_dir(out, "-o")
+    out = check_output_dir(out, "-o")
     md = "# Trial report\n\n" + comparison_markdown(runs) + "\n" + analysis_markdown(runs) + \
         "\n![failure causes](failure_causes.png)\n"
     (out / "report.md").write_text(md, encoding="utf-8")
@@ -262,7 +267,7 @@ def write_report(dirs: list[str | Path], out: str | Path) -> dict:
 
 def write_ablation(runs: dict[str, Run], suite: str, out: str | Path) -> dict:
     """``table2.md``, ``table2.json`` and ``failure_causes.png`` for an ablation folder."""
-    out = ensure_writable_dir(out)
+    out = check_output_dir(out, "--out")
     rows = ablation_rows(runs)
     md = ablation_markdown(rows, suite)
     (out / "table2.md").write_text(md, encoding="utf-8")

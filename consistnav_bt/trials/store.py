@@ -38,11 +38,11 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import time
 from pathlib import Path
 
 from consistnav_bt.errors import InputError
+from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import identity as ident
 from consistnav_bt.trials.jsonpos import line_col, top_level_offsets
 from consistnav_bt.trials.lock import LOCK_FILE, FolderLock
@@ -55,23 +55,6 @@ SUMMARY_FILE = "summary.json"
 #: Files of a run folder that do not make it "hold results" (the lock of a run that died
 #: before writing run.json).
 _BOOKKEEPING = {LOCK_FILE}
-
-
-def ensure_writable_dir(path: str | Path, option: str = "--out") -> Path:
-    """Create ``path`` (and its parents) and check a file can be written in it; a place
-    that cannot hold files (``/proc/x``, a read-only disk, a path through a file) is
-    ``error[bad-out]`` naming the path and the reason."""
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise InputError(f"{option} {path} is a file, not a folder", str(path), code="bad-out")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".probe-"):
-            pass
-    except OSError as exc:
-        raise InputError(f"cannot write to {option} {path}: {exc.strerror or exc}; give a "
-                         f"folder you can write to", str(path), code="bad-out") from None
-    return path
 
 
 def write_json_atomic(path: Path, data: object) -> None:
@@ -176,7 +159,7 @@ class ResultStore:
         if resume and not root.is_dir():
             raise InputError(f"nothing to resume in {root}; run without --resume to start",
                              str(root), code="bad-resume")
-        ensure_writable_dir(root)
+        check_output_dir(root, "--out")
         lock = FolderLock(root).acquire()
         try:
             records = cls._prepare(root, run_file, identity, resume, force_resume)
@@ -297,13 +280,14 @@ def read_run_file(path: str | Path) -> dict:
         raise InputError(f"{RUN_FILE} is not UTF-8 text", str(path), line, col,
                          code="bad-run") from None
     if not text.strip():
-        raise InputError(f"{RUN_FILE} is empty (the run was killed while writing it?); "
-                         f"use a new --out, or restore it", str(path), 1, 1, code="bad-run")
+        raise InputError(f"{RUN_FILE} is empty; it holds the run's identity, written by "
+                         f"'consistnav-bt trial': restore it, or run the trial again into a "
+                         f"new --out", str(path), 1, 1, code="bad-run")
     try:
         run = json.loads(text)
     except ValueError as exc:
         raise InputError(f"{RUN_FILE} is not valid JSON ({getattr(exc, 'msg', exc)}); "
-                         f"restore it, or use a new --out", str(path),
+                         f"restore it, or run the trial again into a new --out", str(path),
                          getattr(exc, "lineno", 1), getattr(exc, "colno", 1),
                          code="bad-run") from None
     if not isinstance(run, dict):

@@ -279,3 +279,65 @@
 - file: snapshots/version_99.snap.jsonl.gz
   argv: [replay, "{file}"]
   expect: snapshot-version
+
+# Result folders (records/<case>/: run.json, episodes.jsonl, traces/), read by report and render.
+- file: records/record_cause_disagrees_with_success
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_error_is_a_string
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_json_syntax_mid_file
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-results
+- file: records/record_negative_steps
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_not_an_object
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_not_utf8
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-results
+- file: records/record_only_an_id
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_spl_above_one
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_success_yes
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/record_unknown_cause
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-record
+- file: records/render_trace_bad_object
+  argv: [render, "{file}", apartment-0001-e00, -o, "{tmp}/x.png"]
+  expect: bad-trace
+- file: records/render_trace_bad_step
+  argv: [render, "{file}", apartment-0001-e00, -o, "{tmp}/x.png"]
+  expect: bad-trace
+- file: records/render_trace_not_gzip
+  argv: [render, "{file}", apartment-0001-e00, -o, "{tmp}/x.png"]
+  expect: bad-trace
+- file: records/render_trace_not_json
+  argv: [render, "{file}", apartment-0001-e00, -o, "{tmp}/x.png"]
+  expect: bad-trace
+- file: records/render_trace_truncated
+  argv: [render, "{file}", apartment-0001-e00, -o, "{tmp}/x.png"]
+  expect: bad-trace
+- file: records/render_trace_without_steps
+  argv: [render, "{file}", apartment-0001-e00, -o, "{tmp}/x.png"]
+  expect: bad-trace
+- file: records/run_json_a_list
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-run
+- file: records/run_json_empty
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-run
+- file: records/run_json_not_json
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-run
+- file: records/run_json_tree_not_a_string
+  argv: [report, "{file}", -o, "{tmp}/r"]
+  expect: bad-run
