@@ -333,7 +333,8 @@ def gone(pid):
 def test_a_blocked_episode_times_out_its_worker_is_killed_and_the_run_goes_on(files, tmp_path,
                                                                               backend):
     tree, suite = files
-    result = run(tree, suite, tmp_path / "out", workers=2, backend=backend, episodes=8,
+    # one worker: the episodes after the blocked one can only run on its replacement
+    result = run(tree, suite, tmp_path / "out", workers=1, backend=backend, episodes=8,
                  episode_timeout=2.0, options={"faults": {"block": [BLOCKED]}})
     records = {r["episode_id"]: r for r in result.records}
     assert len(records) == 8
@@ -347,7 +348,11 @@ def test_a_blocked_episode_times_out_its_worker_is_killed_and_the_run_goes_on(fi
     assert result.summary["errors"] == 1 and result.summary["episodes"] == 8
     killed = int(error["traceback"].split(" pid ")[1].split()[0])
     assert poll(lambda: gone(killed), tries=400, pause=0.05)
-    assert killed not in {r["timings"]["pid"] for r in others.values()}
+    order = [json.loads(l)["episode_id"]
+             for l in (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()]
+    later = order[order.index(BLOCKED) + 1:]
+    assert len(later) >= 6   # (apartment-0001-e00 may have run before it)
+    assert killed not in {records[k]["timings"]["pid"] for k in later}   # a fresh worker did
     clean = by_id(run(tree, suite, tmp_path / "clean", episodes=8).records)
     assert {k: v for k, v in by_id(result.records).items() if k != BLOCKED} == \
         {k: v for k, v in clean.items() if k != BLOCKED}
@@ -480,3 +485,14 @@ def test_ray_init_starts_a_private_instance_or_joins_without_resources(files, tm
     with pytest.raises(InputError, match=r"error\[bad-backend\]: cannot start or join Ray"):
         run(tree, suite, tmp_path / "out", backend="ray", workers=3, address=address)
     assert fake.calls == [expected]
+
+
+def test_a_later_stack_setting_joins_config_and_a_resume_with_another_value_is_refused(files, tmp_path):
+    tree, suite = files
+    run(tree, suite, tmp_path / "out", episodes=2, config={"renderer": "tiny"})
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["config"]["renderer"] == "tiny"
+    with pytest.raises(InputError) as info:
+        run(tree, suite, tmp_path / "out", resume=True, config={"renderer": "egl"})
+    assert 'cannot resume: config.renderer changed since the run started ("tiny" -> "egl"); ' \
+           'use a new --out or --force-resume' in str(info.value)
+    run(tree, suite, tmp_path / "out", resume=True, config={"renderer": "tiny"}, episodes=3)

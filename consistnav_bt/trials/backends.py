@@ -121,7 +121,10 @@ class _Worker:
         self.running = False
         if self.warm:
             self.deadline = self._from_now()
-        self.conn.send(task)
+        try:
+            self.conn.send(task)
+        except OSError:  # it died since its last message: its sentinel will say so
+            pass
 
     def on_started(self) -> None:
         self.warm = self.running = True

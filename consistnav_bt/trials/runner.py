@@ -136,7 +136,7 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
         context = EpisodeContext(tree_path=str(tree_path.resolve()), overrides=overrides,
                                  suite=suite, out_dir=str(Path(out_dir).resolve()),
                                  snapshots=snapshots, cause_params=cause_params or CauseParams(),
-                                 options=dict(options or {}),
+                                 options=dict(options or {}), config=dict(config or {}),
                                  home=str(paths.home()) if paths.home() else None)
         with TrialProgress(len(tasks), done, label=label or run_id["tree"],
                            enabled=progress) as bar:

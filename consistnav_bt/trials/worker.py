@@ -54,6 +54,8 @@ class EpisodeContext:
             episode of :mod:`consistnav_bt.trials.synthetic` reads its work size and
             fault injection from here).
         home: the user's content folder (``--home``), re-applied in each worker process.
+        config: extra settings of the stack (``run_trial(config=...)``, recorded under
+            ``config`` in ``run.json`` and compared on resume), e.g. a renderer choice.
     """
 
     tree_path: str
@@ -64,6 +66,7 @@ class EpisodeContext:
     cause_params: CauseParams = field(default_factory=CauseParams)
     options: dict = field(default_factory=dict)
     home: str | None = None
+    config: dict = field(default_factory=dict)
 
     @property
     def max_steps(self) -> int:
