@@ -3,7 +3,6 @@
 import enum
 import os
 from dataclasses import dataclass
-from pathlib import Path
 
 from consistnav_bt import paths
 from consistnav_bt.trials import identity

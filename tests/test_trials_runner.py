@@ -1,4 +1,6 @@
-"""The runner with the synthetic episode: files, summary, determinism, faults, resume.
+"""The runner with the synthetic episode: files, summary, determinism, faults, resume, the
+run hash (what a resume refuses), the episode time limit, workers that die with the trial,
+the folder lock, and how Ray is started.
 
 The synthetic episode (consistnav_bt.trials.synthetic) stands in for the simulator so these
 tests exercise the runner alone; tests/test_trials_smoke.py runs the real stack.
@@ -427,6 +429,45 @@ def test_a_second_live_run_on_the_same_out_is_refused(files, tmp_path):
     resumed = run(tree, suite, out, resume=True, options={"step_seconds": 0.05}, workers=2,
                   episodes=4)
     assert len(resumed.records) == 4   # the dead run's lock went with it
+
+
+FALLBACK_PARENT = textwrap.dedent("""
+    import os, subprocess, sys
+    child = subprocess.Popen([sys.executable, "-c", sys.argv[1], str(os.getpid()), sys.argv[3]],
+                             stdout=subprocess.DEVNULL)
+    print(child.pid, flush=True)
+    if sys.argv[2] == "wait":   # let the child start watching before the parent goes
+        sys.stdin.readline()
+    # exit without waiting for the child: it is an orphan now
+""")
+FALLBACK_CHILD = textwrap.dedent("""
+    import sys, time
+    from consistnav_bt.trials import parent
+    parent.set_parent_death_signal = lambda *a: False   # as where prctl does not exist
+    parent.die_with_parent(int(sys.argv[1]), poll=0.05)
+    open(sys.argv[2], "w").close()   # watching now
+    time.sleep(600)
+""")
+
+
+@pytest.mark.parametrize("when", ["wait", "at-once"])
+def test_without_prctl_the_parent_watch_ends_an_orphaned_worker(when, tmp_path):
+    """``wait``: the parent dies while the child watches; ``at-once``: before the child
+    even started watching (it must notice its parent is not the one it was given)."""
+    ready = tmp_path / "watching"
+    proc = subprocess.Popen([sys.executable, "-c", FALLBACK_PARENT, FALLBACK_CHILD, when,
+                             str(ready)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    child = int(proc.stdout.readline())
+    if when == "wait":
+        assert poll(ready.exists)
+        proc.stdin.write("go\n")
+        proc.stdin.flush()
+    proc.wait()
+    try:
+        assert poll(lambda: gone(child), tries=600, pause=0.05)
+    finally:
+        if not gone(child):
+            os.kill(child, signal.SIGKILL)
 
 
 ORPHAN = textwrap.dedent("""
