@@ -104,3 +104,18 @@ def test_trial_resume_of_a_changed_tree_is_one_line_naming_it(capsys, tmp_path):
         f"(1 -> 2); the params of leaf Repeat (repeat at {identity.label(tree)}:5:3) changed "
         f"since the run started (num_success: 1 -> 2)); use a new --out or --force-resume")
     assert json.loads((out / "run.json").read_text())["resumes"] == []
+
+
+def test_a_suite_that_fails_at_planning_leaves_no_run_behind(tmp_path, capsys):
+    # the scenes of this suite cannot meet its min_start_distance: the plan fails before
+    # the results folder is opened, so a corrected re-run needs no --resume
+    from pathlib import Path
+
+    from consistnav_bt.cli import main
+
+    suite = Path(__file__).parent / "data" / "bad_inputs" / "suites" / "protocol_min_start_distance_unmet.yaml"
+    out = tmp_path / "out"
+    code = main(["trial", "--tree", "trees/consistnav.yaml", "--suite", str(suite), "--out", str(out),
+                 "--no-progress"])
+    assert code == 1 and "min_start_distance" in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())

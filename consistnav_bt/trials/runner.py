@@ -126,9 +126,11 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
 
     run_id = identity(tree_path, suite, seed, overrides, episode_fn, options=options,
                       config=config)
+    # plan before the folder is opened: a suite whose scenes cannot be built or sampled
+    # (an unmet min_start_distance, say) fails here and leaves no run.json behind
+    tasks = planning.plan_trial(suite, seed, limit=episodes, sampler=sampler)
     store = ResultStore.open(out_dir, run_id, resume=resume, force_resume=force_resume)
     try:
-        tasks = planning.plan_trial(suite, seed, limit=episodes, sampler=sampler)
         planned = {t.episode_id for t in tasks}
         done = [r for r in store.records if r["episode_id"] in planned]
         finished = {r["episode_id"] for r in done}
