@@ -105,3 +105,13 @@ def test_home_before_or_after_the_subcommand(capsys, tmp_path, where):
         paths.set_home(None)
     assert code == 0, err
     assert out.strip() == "mine.yaml: ok"
+
+
+def test_set_value_goes_through_the_bounded_reader(capsys):
+    # a flow-style alias bomb fits on a command line; it is a usage error, not a hang
+    bomb = "[&a [1,1,1,1,1,1,1,1,1,1], " + ", ".join(
+        f"&{n} [{', '.join(['*' + p] * 10)}]" for p, n in zip("abcdefg", "bcdefgh")) + "]"
+    with pytest.raises(SystemExit) as exit_:
+        main(["validate", "trees/consistnav.yaml", "--set", f"k_s={bomb}"])
+    assert exit_.value.code == 2
+    assert "the value is not a YAML scalar or a short flat list" in capsys.readouterr().err

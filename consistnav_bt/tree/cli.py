@@ -22,14 +22,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from consistnav_bt import paths
 from consistnav_bt.errors import ConsistNavError
 from consistnav_bt.outputs import check_output, write_output
 from consistnav_bt.tree import display
 from consistnav_bt.tree.compiler import compile_file
-from consistnav_bt.tree.diagnostics import TreeError
+from consistnav_bt.tree.diagnostics import COMMAND_LINE, Diagnostics, TreeError
+from consistnav_bt.yaml_source import parse as parse_yaml
 from consistnav_bt.tree.registry import load_registry
 from consistnav_bt.tree.schema import build_schema
 
@@ -42,10 +42,15 @@ def parse_set(text: str) -> tuple[str, Any]:
     key = key.strip()
     if not key:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    try:
-        value = yaml.safe_load(raw) if raw.strip() else None
-    except yaml.YAMLError:
-        raise argparse.ArgumentTypeError(f"{text!r}: the value is not a YAML scalar") from None
+    value = None
+    if raw.strip():
+        # the one bounded reader: a flow-style alias bomb on the command line is refused too
+        diags = Diagnostics()
+        parsed = parse_yaml(raw, COMMAND_LINE, diags, max_nodes=1000)
+        if diags.has_errors:
+            raise argparse.ArgumentTypeError(f"{text!r}: the value is not a YAML scalar or a "
+                                             f"short flat list") from None
+        value = parsed.plain() if parsed is not None else None
     if isinstance(value, dict) or (isinstance(value, list) and any(isinstance(v, (dict, list)) for v in value)):
         raise argparse.ArgumentTypeError(f"{text!r}: a param is a scalar or a flat list")
     if not isinstance(value, (str, int, float, bool, list, type(None))):
