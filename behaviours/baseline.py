@@ -1,6 +1,6 @@
 """Leaves of the non-executive baseline (``trees/ablation/non_executive.yaml``).
 
-A VLFM/ApexNav-style detect-then-go loop over :mod:`consistnav_bt.baseline`: fuse target
+A VLFM/ApexNav-style detect-then-go loop over :mod:`consistnav_bt.algo.baseline`: fuse target
 detections, head for the most confident object once it is confident and seen twice, stop
 near it, explore frontiers otherwise. No state machine, no candidate memory.
 """
@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 from py_trees.common import Status
 
-from consistnav_bt.baseline import ObjectMap
-from consistnav_bt.behaviour import Leaf, Param
-from consistnav_bt.sim.types import STOP
+from consistnav_bt.algo.baseline import ObjectMap
+from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.task import STOP
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 

@@ -1,7 +1,7 @@
 """The ConsistNav executive's leaves: candidate memory, FSEC predicates, subgoals, failover.
 
-Thin leaves over :mod:`consistnav_bt.memory` (Sec. 3.3), :mod:`consistnav_bt.executive`
-(Sec. 3.4) and :mod:`consistnav_bt.stability` (eq. subgoal). Conditions return SUCCESS when
+Thin leaves over :mod:`consistnav_bt.algo.memory` (Sec. 3.3), :mod:`consistnav_bt.algo.executive`
+(Sec. 3.4) and :mod:`consistnav_bt.algo.stability` (eq. subgoal). Conditions return SUCCESS when
 their predicate holds and FAILURE otherwise, so a guarded edge of the state machine is a
 sequence ``[Condition, (action,) transition: TO]`` under a selector of a ``state:`` branch::
 
@@ -26,13 +26,13 @@ import math
 import numpy as np
 from py_trees.common import Status
 
-from consistnav_bt import executive as fsec
-from consistnav_bt import states
-from consistnav_bt.behaviour import Leaf, Param
-from consistnav_bt.executive import Pursuit
-from consistnav_bt.memory import CandidateMemory, PCMConfig, observations
-from consistnav_bt.sim.types import STOP
-from consistnav_bt.stability import docking_point, escape_subgoal, turn_toward
+from consistnav_bt.algo import executive as fsec
+from consistnav_bt.algo import states
+from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.algo.executive import Pursuit
+from consistnav_bt.algo.memory import CandidateMemory, PCMConfig, observations
+from consistnav_bt.task import STOP
+from consistnav_bt.algo.stability import docking_point, escape_subgoal, turn_toward
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 

@@ -26,15 +26,25 @@ import math
 import numpy as np
 from py_trees.common import Status
 
-from consistnav_bt import states
-from consistnav_bt.behaviour import Leaf, Param
-from consistnav_bt.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
-from consistnav_bt.executive import Pursuit
-from consistnav_bt.sim.types import ACTIONS, FORWARD, LEFT, STOP
-from consistnav_bt.stability import (RecoveryState, SpinBudget, StallTracker, escape_subgoal,
-                                     heading_error, log_event, stall_response, stalled,
-                                     stop_outside_success, suppress_turn, translation_escape,
-                                     turn_toward)
+from consistnav_bt.algo import states
+from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.engine.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
+from consistnav_bt.algo.executive import Pursuit
+from consistnav_bt.task import ACTIONS, FORWARD, LEFT, STOP
+from consistnav_bt.algo.stability import (
+    RecoveryState,
+    SpinBudget,
+    StallTracker,
+    escape_subgoal,
+    heading_error,
+    log_event,
+    stall_response,
+    stalled,
+    stop_outside_success,
+    suppress_turn,
+    translation_escape,
+    turn_toward,
+)
 
 OK = Status.SUCCESS
 

@@ -1,7 +1,7 @@
 """The stack's leaves: perceive, map, choose a frontier, plan, emit, and the initial scan.
 
-Thin over the :class:`~consistnav_bt.stack.NavStack` published at ``/episode/stack`` (the
-pybullet :class:`~consistnav_bt.navstack.NavigationStack`, or the world-free harness): each
+Thin over the :class:`~consistnav_bt.interfaces.NavStack` published at ``/episode/stack`` (the
+pybullet :class:`~consistnav_bt.stack.navigation.NavigationStack`, or the world-free harness): each
 leaf reads the blackboard, calls the stack, writes back. All logic lives in
 ``consistnav_bt`` (perception/, mapping/, planning/, navstack.py); this file only wires it.
 
@@ -20,8 +20,9 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
-from consistnav_bt.behaviour import Leaf, Param
-from consistnav_bt.sim.types import ACTIONS, LEFT, RIGHT, Observation
+from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.task import ACTIONS, LEFT, RIGHT
+from consistnav_bt.interfaces import Observation
 
 _OBS = ("/obs/rgb", "/obs/depth", "/obs/seg", "/obs/pose", "/obs/step", "/obs/collided")
 S = py_trees.common.Status

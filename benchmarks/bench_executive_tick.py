@@ -24,8 +24,8 @@ from collections import Counter
 
 import numpy as np
 
-from consistnav_bt import blackboard
-from consistnav_bt.harness import Harness, crowded_script
+from consistnav_bt.engine import blackboard
+from consistnav_bt.stack.harness import Harness, crowded_script
 from consistnav_bt.tree import compile_file
 
 

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from consistnav_bt.memory import CandidateMemory
+from consistnav_bt.algo.memory import CandidateMemory
 
 
 def filled(n: int, seed: int = 0) -> CandidateMemory:

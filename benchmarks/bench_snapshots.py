@@ -12,7 +12,7 @@ synthetic
     candidate memory of 200 candidates with numpy, a selector of seven state-gated branches
     (four nodes each, one branch runs per tick), plan, three guards, emit. Before every tick
     the "world" publishes fresh ``/obs/rgb`` (240x320x3 uint8), ``/obs/depth`` (240x320
-    float32 with NaN holes) and ``/obs/seg`` frames, as :func:`consistnav_bt.loop.run_episode`
+    float32 with NaN holes) and ``/obs/seg`` frames, as :func:`consistnav_bt.engine.loop.run_episode`
     does; a tick costs about 1 ms. Two copies of the tree tick alternately on the same
     blackboard, in blocks of ``--block`` ticks: one bare, one recorded through ``on_tick`` (so
     each recorded block includes its share of gzip flushes). The overhead is the median over
@@ -48,8 +48,9 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from consistnav_bt import blackboard, states
-from consistnav_bt.behaviour import Leaf
+from consistnav_bt.engine import blackboard
+from consistnav_bt.algo import states
+from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug.recorder import SnapshotRecorder
 
 N_CANDIDATES = 200
@@ -326,8 +327,8 @@ def measure(ticks: int = 2000, block: int = 50, path: str | os.PathLike | None =
 
 
 def crowded_script(seed: int = 0, n: int = N_CANDIDATES):
-    """The harness script of the tick benchmarks (:func:`consistnav_bt.harness.crowded_script`)."""
-    from consistnav_bt.harness import crowded_script as script
+    """The harness script of the tick benchmarks (:func:`consistnav_bt.stack.harness.crowded_script`)."""
+    from consistnav_bt.stack.harness import crowded_script as script
 
     return script(n, seed)
 
@@ -414,7 +415,7 @@ def measure_harness(steps: int = 300, pairs: int = 5, tree_path: str | os.PathLi
     The tick is the real executive's: Perceive, UpdateMaps, UpdateCandidateMemory, the state
     branches, PlanAction, the guards, EmitAction, over :func:`crowded_script`'s world.
     """
-    from consistnav_bt.harness import Harness
+    from consistnav_bt.stack.harness import Harness
 
     def run(compiled, on_tick):
         return Harness(crowded_script()).run(compiled, max_steps=steps, on_tick=on_tick)
@@ -426,10 +427,10 @@ def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str
                     tree_path: str | os.PathLike = SHIPPED_TREE, path: str | os.PathLike | None = None) -> dict:
     """The shipped executive in a real pybullet episode: the tick includes perception (the
     simulated detector and depth projection), mapping and planning; 320x240 frames."""
-    from consistnav_bt.loop import run_episode
-    from consistnav_bt.navstack import NavigationStack
+    from consistnav_bt.engine.loop import run_episode
+    from consistnav_bt.stack.navigation import NavigationStack
     from consistnav_bt.sim.generator import generate
-    from consistnav_bt.sim.types import CameraSpec
+    from consistnav_bt.interfaces import CameraSpec
     from consistnav_bt.sim.world import PyBulletWorld
 
     scene = generate(seed)

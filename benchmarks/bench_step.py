@@ -19,9 +19,10 @@ import tracemalloc
 
 import numpy as np
 
-from consistnav_bt.navstack import NavigationStack
+from consistnav_bt.stack.navigation import NavigationStack
 from consistnav_bt.sim.generator import generate
-from consistnav_bt.sim.types import LEFT, CameraSpec
+from consistnav_bt.task import LEFT
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.world import PyBulletWorld
 
 

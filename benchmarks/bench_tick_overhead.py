@@ -11,7 +11,7 @@ leaf classes, as a user would without the compiler; :func:`same_shape` checks th
 node-for-node identical before anything is timed.
 
 One batch = ``--episodes`` episodes of 30 ticks, each starting from
-:func:`consistnav_bt.blackboard.reset` (so every branch and transition runs). Batches of the
+:func:`consistnav_bt.engine.blackboard.reset` (so every branch and transition runs). Batches of the
 compiled and the hand-built tree alternate, in one process, and the figure is the median of
 the per-pair ratios ``compiled / hand``: interleaving cancels drift in the machine's load.
 The claim is "nothing of the compiler in the tick path", so the ratio must stay <= 1.05.
@@ -28,9 +28,10 @@ import time
 import py_trees
 from py_trees.common import ParallelPolicy, Status  # noqa: F401 (documented imports)
 
-from consistnav_bt import blackboard, paths
+from consistnav_bt.engine import blackboard
+from consistnav_bt import paths
 from consistnav_bt.tree import compile_file, load_registry
-from consistnav_bt.tree.builtins import StateGate, Transition
+from consistnav_bt.engine.tree.builtins import StateGate, Transition
 
 TICKS_PER_EPISODE = 30
 LIMIT = 1.05

@@ -1,7 +1,7 @@
 """The ``consistnav-bt`` command.
 
 Each subsystem adds its own subcommands through a ``register(subparsers)`` function in its
-``cli`` module (``consistnav_bt.tree.cli``, ``consistnav_bt.debug.cli``, ...), so this file
+``cli`` module (``consistnav_bt.engine.tree.cli``, ``consistnav_bt.debug.cli``, ...), so this file
 only dispatches. Exit codes: 0 ok, 1 invalid input, 2 usage.
 
 No traceback, ever: an engine error prints its one-line message; anything unexpected prints
@@ -23,7 +23,7 @@ from consistnav_bt.errors import ConsistNavError, InputError
 
 #: Modules that contribute subcommands, in the order they appear in ``--help``.
 SUBCOMMAND_MODULES = (
-    "consistnav_bt.tree.cli",
+    "consistnav_bt.engine.tree.cli",
     "consistnav_bt.debug.cli",
     "consistnav_bt.sim.cli",
     "consistnav_bt.trials.cli",

@@ -91,3 +91,12 @@ def find_suite(name: str | os.PathLike) -> Path:
             if r.is_file():
                 return r
     return p
+
+
+def display_path(path: str | os.PathLike) -> str:
+    """A path as diagnostics print it: relative to the working directory when inside it."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(Path.cwd().resolve()))
+    except (ValueError, OSError):
+        return str(p)

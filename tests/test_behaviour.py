@@ -5,8 +5,9 @@ from __future__ import annotations
 import py_trees
 import pytest
 
-from consistnav_bt import blackboard, states
-from consistnav_bt.behaviour import Leaf, Param, ParamError
+from consistnav_bt.engine import blackboard
+from consistnav_bt.algo import states
+from consistnav_bt.engine.behaviour import Leaf, Param, ParamError
 
 
 class Counter(Leaf):

@@ -144,7 +144,7 @@ def test_home_option_adds_behaviours(capsys, tmp_path):
     (home / "behaviours").mkdir(parents=True)
     (home / "behaviours" / "mine.py").write_text(textwrap.dedent('''\
         from py_trees.common import Status
-        from consistnav_bt.behaviour import Leaf
+        from consistnav_bt.engine.behaviour import Leaf
 
 
         class HomeLeaf(Leaf):

@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from consistnav_bt.harness import EuclideanNav, Harness, Script, ScriptedObject, straight_line_action
+from consistnav_bt.stack.harness import (
+    EuclideanNav,
+    Harness,
+    Script,
+    ScriptedObject,
+    straight_line_action,
+)
 from consistnav_bt.tree import compile_text
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import py_trees
 import pytest
 
-from consistnav_bt import blackboard
-from consistnav_bt.behaviour import Leaf, Param
-from consistnav_bt.loop import EpisodeError, run_episode
-from consistnav_bt.sim.types import CameraSpec, Observation
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.engine.loop import EpisodeError, run_episode
+from consistnav_bt.interfaces import CameraSpec, Observation
 
 
 class LineWorld:

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from consistnav_bt.mapping.frontiers import find_frontiers, frontier_mask
-from consistnav_bt.mapping.occupancy import OccupancyMap
-from consistnav_bt.mapping.value_map import ValueMap
-from consistnav_bt.sim.types import CameraSpec
+from consistnav_bt.stack.mapping.frontiers import find_frontiers, frontier_mask
+from consistnav_bt.stack.mapping.occupancy import OccupancyMap
+from consistnav_bt.stack.mapping.value_map import ValueMap
+from consistnav_bt.interfaces import CameraSpec
 from stack_synthetic import render, room
 
 CAM = CameraSpec()

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from consistnav_bt.navstack import NavigationStack
-from consistnav_bt.perception.noise import NoiseModel
-from consistnav_bt.perception.simulated import SimulatedDetector
-from consistnav_bt.sim.types import LEFT, CameraSpec, Observation
+from consistnav_bt.stack.navigation import NavigationStack
+from consistnav_bt.stack.perception.noise import NoiseModel
+from consistnav_bt.stack.perception.simulated import SimulatedDetector
+from consistnav_bt.task import LEFT
+from consistnav_bt.interfaces import CameraSpec, Observation
 from stack_synthetic import observation, room
 
 CAM = CameraSpec()
@@ -123,7 +124,7 @@ root:
 
 
 def test_leaves_run_a_frontier_episode_in_pybullet(tmp_path):
-    from consistnav_bt.loop import run_episode
+    from consistnav_bt.engine.loop import run_episode
     from consistnav_bt.paths import builtin
     from consistnav_bt.sim.generator import generate
     from consistnav_bt.sim.world import PyBulletWorld

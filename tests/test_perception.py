@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from consistnav_bt.perception.noise import NoiseConfigError, NoiseModel, lookalike_group
-from consistnav_bt.perception.projection import project_mask
-from consistnav_bt.perception.simulated import SimulatedDetector, instance_views
-from consistnav_bt.sim.types import CameraSpec
+from consistnav_bt.stack.perception.noise import NoiseConfigError, NoiseModel
+from consistnav_bt.task import lookalike_group
+from consistnav_bt.stack.perception.projection import project_mask
+from consistnav_bt.stack.perception.simulated import SimulatedDetector, instance_views
+from consistnav_bt.interfaces import CameraSpec
 from stack_synthetic import observation, render
 
 CAM = CameraSpec()
@@ -222,7 +223,7 @@ def test_the_knob_table_is_the_noise_models_fields_and_the_docs_table():
     from dataclasses import fields
     from pathlib import Path
 
-    from consistnav_bt.perception.noise import KNOBS
+    from consistnav_bt.stack.perception.noise import KNOBS
 
     assert list(KNOBS) == [f.name for f in fields(NoiseModel)]
     docs = (Path(__file__).resolve().parents[1] / "docs" / "stack.md").read_text()
@@ -237,7 +238,7 @@ def test_the_knob_table_is_the_noise_models_fields_and_the_docs_table():
 
 @pytest.mark.parametrize("name", ["miss_rate", "score_decay", "itm_noise"])
 def test_each_knob_range_from_the_table_is_enforced(name):
-    from consistnav_bt.perception.noise import KNOBS, knob_problems
+    from consistnav_bt.stack.perception.noise import KNOBS, knob_problems
 
     knob = KNOBS[name]
     assert knob_problems({name: knob.low}) == []

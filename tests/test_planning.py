@@ -6,10 +6,15 @@ import math
 
 import numpy as np
 
-from consistnav_bt.mapping.occupancy import OccupancyMap, Window
-from consistnav_bt.planning.actions import action_towards, blocked_cells_ahead, follow_path, heading_error
-from consistnav_bt.planning.geodesic import GeodesicNav, GeodesicPlanner
-from consistnav_bt.sim.types import FORWARD, FORWARD_STEP_M, LEFT, RIGHT, TURN_ANGLE_RAD
+from consistnav_bt.stack.mapping.occupancy import OccupancyMap, Window
+from consistnav_bt.stack.planning.actions import (
+    action_towards,
+    blocked_cells_ahead,
+    follow_path,
+    heading_error,
+)
+from consistnav_bt.stack.planning.geodesic import GeodesicNav, GeodesicPlanner
+from consistnav_bt.task import FORWARD, FORWARD_STEP_M, LEFT, RIGHT, TURN_ANGLE_RAD
 
 
 def _map(size_m=12.0):

@@ -10,8 +10,9 @@ import pytest
 import py_trees
 from py_trees.common import Status
 
-from consistnav_bt import blackboard, cli
-from consistnav_bt.behaviour import Leaf
+from consistnav_bt.engine import blackboard
+from consistnav_bt import cli
+from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug import replay
 from consistnav_bt.debug.expressions import ExpressionError, matching_ticks, tokenize
 from consistnav_bt.debug.reader import read_snapshot

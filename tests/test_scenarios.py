@@ -9,8 +9,8 @@ import math
 
 import pytest
 
-from consistnav_bt import blackboard
-from consistnav_bt.harness import Harness, Script, ScriptedObject
+from consistnav_bt.engine import blackboard
+from consistnav_bt.stack.harness import Harness, Script, ScriptedObject
 from consistnav_bt.tree import compile_file
 
 SCAN = 12

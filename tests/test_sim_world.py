@@ -11,7 +11,8 @@ from consistnav_bt.sim.generator import generate
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance
 from consistnav_bt.sim.grid import NavGrid
 from consistnav_bt.sim.spec import parse_spec
-from consistnav_bt.sim.types import FORWARD, LEFT, RIGHT, STOP, CameraSpec
+from consistnav_bt.task import FORWARD, LEFT, RIGHT, STOP
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.world import PyBulletWorld
 
 ROOM = "name: box\nrooms:\n  - {name: a, type: living_room, rect: [0, 0, 6, 4]}\n"

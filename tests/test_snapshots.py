@@ -24,14 +24,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from py_trees.common import Status
 
-from consistnav_bt import blackboard
-from consistnav_bt.behaviour import Leaf
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.reader import SnapshotError, decompress_members, read_snapshot
 from consistnav_bt.debug.recorder import ChangeTracker, SnapshotRecorder
 from consistnav_bt.debug.summary import SAMPLE_ABOVE, fingerprint, summarise
-from consistnav_bt.loop import run_episode
-from consistnav_bt.sim.types import CameraSpec, Observation
+from consistnav_bt.engine.loop import run_episode
+from consistnav_bt.interfaces import CameraSpec, Observation
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -489,7 +489,7 @@ def test_a_killed_recorder_leaves_no_file_under_the_final_name_and_a_readable_pa
         import os, sys
         sys.path.insert(0, {str(ROOT)!r})
         import py_trees
-        from consistnav_bt import blackboard
+        from consistnav_bt.engine import blackboard
         from consistnav_bt.debug.recorder import SnapshotRecorder
         tree = py_trees.trees.BehaviourTree(py_trees.composites.Sequence("s", memory=False,
             children=[py_trees.behaviours.Success("a"), py_trees.behaviours.Failure("b")]))
@@ -656,7 +656,7 @@ def test_json_safe_of_special_values_equals_the_reference():
 
 
 def test_candidate_memory_counts_its_mutations_and_nothing_else():
-    from consistnav_bt.memory import CandidateMemory
+    from consistnav_bt.algo.memory import CandidateMemory
 
     mem = CandidateMemory()
     revs = [mem.snapshot_revision]
@@ -755,7 +755,7 @@ def test_the_shipped_tree_records_every_change_with_few_wasted_summaries(tmp_pat
         sys.path.insert(0, str(ROOT))
     from benchmarks.bench_snapshots import crowded_script
     from consistnav_bt.debug.summary import json_safe
-    from consistnav_bt.harness import Harness
+    from consistnav_bt.stack.harness import Harness
     from consistnav_bt.tree import compile_file
 
     compiled = compile_file(ROOT / "trees" / "consistnav.yaml")
@@ -786,7 +786,7 @@ def test_the_shipped_tree_records_every_change_with_few_wasted_summaries(tmp_pat
 # -- fast paths equal the generic rules -------------------------------------------------------
 def _reference_memory_snapshot(mem, k=5):
     """CandidateMemory.snapshot() as it was written before its fast path: row by row, numpy scalars."""
-    from consistnav_bt.memory import TIER_NAMES, confidence_tier
+    from consistnav_bt.algo.memory import TIER_NAMES, confidence_tier
 
     cols = ["id", "x", "y", "c_hat", "s", "m_plus", "m_minus", "n", "iota_bar", "pi", "tier", "f", "u"]
     n = len(mem)
@@ -813,7 +813,7 @@ def _strict(value):
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1), steps=st.integers(0, 12), k=st.integers(0, 12))
 def test_fast_memory_snapshot_equals_the_row_by_row_table(seed, steps, k):
-    from consistnav_bt.memory import CandidateMemory
+    from consistnav_bt.algo.memory import CandidateMemory
 
     rng = np.random.default_rng(seed)
     mem = CandidateMemory(capacity=4)
@@ -833,7 +833,7 @@ def test_fast_memory_snapshot_equals_the_row_by_row_table(seed, steps, k):
 
 
 def test_fast_memory_snapshot_equals_the_row_by_row_table_on_odd_values():
-    from consistnav_bt.memory import CandidateMemory
+    from consistnav_bt.algo.memory import CandidateMemory
 
     mem = CandidateMemory()
     mem.update(np.arange(20.0).reshape(10, 2), np.ones(10, bool), np.full(10, 0.6), np.zeros(10), 0)
@@ -849,12 +849,12 @@ def test_fast_memory_snapshot_equals_the_row_by_row_table_on_odd_values():
 
 def _executive_state_objects():
     """The small dataclasses the executive keeps on the blackboard, with varied field values."""
-    from consistnav_bt.executive import Pursuit
-    from consistnav_bt.perception.detection import Detection
-    from consistnav_bt.stability import RecoveryState, SpinBudget, StallTracker
-    from consistnav_bt.stack import Frontier
+    from consistnav_bt.algo.executive import Pursuit
+    from consistnav_bt.interfaces import Detection
+    from consistnav_bt.algo.stability import RecoveryState, SpinBudget, StallTracker
+    from consistnav_bt.interfaces import Frontier
 
-    from consistnav_bt.memory import CandidateMemory
+    from consistnav_bt.algo.memory import CandidateMemory
 
     rec = RecoveryState()
     rec.start(12, np.array([1.0, np.nan]), 3, float("inf"))
@@ -940,8 +940,8 @@ def test_content_token_covers_plain_contents_only():
 
 
 def test_a_mutated_dataclass_is_recorded_and_a_still_one_is_not_resummarised():
-    from consistnav_bt.executive import Pursuit
-    from consistnav_bt.stability import RecoveryState
+    from consistnav_bt.algo.executive import Pursuit
+    from consistnav_bt.algo.stability import RecoveryState
 
     tracker = ChangeTracker()
     rec, pursuit, counters = RecoveryState(), Pursuit(), {"failovers": 0}

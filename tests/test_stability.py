@@ -6,11 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from consistnav_bt import blackboard, states
-from consistnav_bt import stability as st
-from consistnav_bt.executive import Pursuit
-from consistnav_bt.harness import EuclideanNav, Harness, Script
-from consistnav_bt.memory import CandidateMemory
+from consistnav_bt.engine import blackboard
+from consistnav_bt.algo import states
+from consistnav_bt.algo import stability as st
+from consistnav_bt.algo.executive import Pursuit
+from consistnav_bt.stack.harness import EuclideanNav, Harness, Script
+from consistnav_bt.algo.memory import CandidateMemory
 from consistnav_bt.tree import compile_text
 
 OPEN = EuclideanNav(np.zeros(2), [], (-50, -50, 50, 50))
@@ -192,7 +193,7 @@ def test_bounded_recovery_escapes_within_budget_then_fails_over():
         mem.update(np.array([[5.0, 0.0]]), np.array([True]), np.array([0.9]), np.array([0.5]), t)
     h = Harness(Script(hidden=[(-5, -5, 5, 5)]))       # nothing can move: no escape succeeds
     h.reset()
-    from consistnav_bt.stability import RecoveryState
+    from consistnav_bt.algo.stability import RecoveryState
     rec = RecoveryState(requested="stall")
     store = _run_guard("{BoundedRecovery: {b_r: 5}}",
                        {"/exec/state": "APPROACH", "/exec/active": 0, "/obs/pose": np.zeros(3),

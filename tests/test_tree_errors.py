@@ -12,9 +12,9 @@ import textwrap
 import pytest
 from py_trees.common import Status
 
-from consistnav_bt.behaviour import Leaf, Param
+from consistnav_bt.engine.behaviour import Leaf, Param
 from consistnav_bt.tree import Diagnostic, TreeError, compile_file, compile_text, load_registry
-from consistnav_bt.tree.diagnostics import CODES
+from consistnav_bt.engine.tree.diagnostics import CODES
 
 
 class AntiSpin(Leaf):

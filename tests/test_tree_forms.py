@@ -12,10 +12,11 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from consistnav_bt import blackboard
-from consistnav_bt.behaviour import Leaf, Param
-from consistnav_bt.tree import builtins, compile_text, load_registry
-from consistnav_bt.tree.compiler import DECORATORS
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.engine.tree import builtins
+from consistnav_bt.tree import compile_text, load_registry
+from consistnav_bt.engine.tree.format import DECORATORS
 
 
 class Probe(Leaf):

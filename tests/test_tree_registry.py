@@ -10,11 +10,11 @@ import pytest
 
 from consistnav_bt import paths
 from consistnav_bt.tree import compile_text, load_registry
-from consistnav_bt.tree.registry import STANDARD, Registry
+from consistnav_bt.engine.tree.registry import STANDARD, Registry
 
 LEAF = '''\
 from py_trees.common import Status
-from consistnav_bt.behaviour import Leaf, Param
+from consistnav_bt.engine.behaviour import Leaf, Param
 
 
 class {name}(Leaf):
@@ -100,7 +100,7 @@ def test_private_files_private_classes_abstract_and_imported_classes_are_skipped
     d = folder(tmp_path, **{
         "_helpers.py": LEAF.format(name="Hidden"),
         "mixed.py": LEAF.format(name="Shown") + textwrap.dedent('''
-            from consistnav_bt.tree.builtins import StateGate   # imported: not registered here
+            from consistnav_bt.engine.tree.builtins import StateGate   # imported: not registered here
 
 
             class _Private(Shown):
@@ -166,7 +166,7 @@ def test_registry_problems_fail_compilation_with_the_tree_errors(tmp_path):
 def test_invalid_declarations_are_behaviour_spec_problems(tmp_path, body, fragment):
     src = textwrap.dedent(f'''\
         from py_trees.common import Status
-        from consistnav_bt.behaviour import Leaf, Param
+        from consistnav_bt.engine.behaviour import Leaf, Param
 
 
         class Bad(Leaf):
@@ -183,7 +183,7 @@ def test_invalid_declarations_are_behaviour_spec_problems(tmp_path, body, fragme
 
 
 def test_a_leaf_without_update_is_reported(tmp_path):
-    d = folder(tmp_path, **{"lazy.py": "from consistnav_bt.behaviour import Leaf\n\n\n"
+    d = folder(tmp_path, **{"lazy.py": "from consistnav_bt.engine.behaviour import Leaf\n\n\n"
                                        "class Lazy(Leaf):\n    pass\n"})
     reg = load_registry(extra_dirs=[d], builtin=False)
     assert reg.problems and "update" in reg.problems[0].message

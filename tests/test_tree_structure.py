@@ -7,7 +7,7 @@ import random
 import yaml
 from py_trees.common import Status
 
-from consistnav_bt.behaviour import Leaf, Param
+from consistnav_bt.engine.behaviour import Leaf, Param
 from consistnav_bt.tree import compile_text, load_registry
 
 

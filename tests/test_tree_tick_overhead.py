@@ -18,7 +18,7 @@ import py_trees
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks import bench_tick_overhead as bench  # noqa: E402
-from consistnav_bt import blackboard  # noqa: E402
+from consistnav_bt.engine import blackboard  # noqa: E402
 
 
 class _Trace(py_trees.visitors.VisitorBase):

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from consistnav_bt.perception.detection import Detection
+from consistnav_bt.interfaces import Detection
 from consistnav_bt.trials.evidence import (EvidenceTracker, candidate_stats, footprint_distance,
                                            nearest_object)
 from consistnav_bt.trials.progress import TrialProgress, running_sr

@@ -14,7 +14,7 @@ def test_labels_of_checkout_files_do_not_depend_on_the_working_directory(tmp_pat
     assert identity.label(sub) == "trees/subtrees/stability_guards.yaml"
     monkeypatch.chdir(tmp_path)
     assert identity.label(os.path.relpath(sub)) == "trees/subtrees/stability_guards.yaml"
-    assert identity.label(root / "consistnav_bt" / "navstack.py") == "consistnav_bt/navstack.py"
+    assert identity.label(root / "consistnav_bt" / "stack" / "navigation.py") == "consistnav_bt/stack/navigation.py"
     outside = tmp_path / "mine.yaml"
     assert identity.label("mine.yaml") == outside.resolve().as_posix()
 
@@ -28,7 +28,7 @@ def test_package_files_are_every_module_but_caches_and_content(tmp_path):
     assert [p.relative_to(pkg).as_posix() for p in identity.package_files(pkg)] == \
         ["__init__.py", "a/b.py"]
     real = {p.name for p in identity.package_files()}
-    assert {"navstack.py", "runner.py", "recorder.py", "compiler.py"} <= real
+    assert {"navigation.py", "runner.py", "recorder.py", "compiler.py"} <= real
 
 
 class Mode(enum.Enum):

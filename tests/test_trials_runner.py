@@ -254,7 +254,7 @@ def test_a_subtree_edited_between_a_kill_and_a_resume_is_refused_in_one_line(sub
 LEAF = '''
 import py_trees
 
-from consistnav_bt.behaviour import Leaf, Param
+from consistnav_bt.engine.behaviour import Leaf, Param
 
 
 class Patient(Leaf):
@@ -308,13 +308,13 @@ def test_an_edited_package_module_and_a_changed_scene_spec_are_named(tmp_path):
     with pytest.raises(InputError, match=f"cannot resume: {spec.resolve()} changed since"):
         run(tree, suite, out, resume=True)
     spec.write_text("anything: 1\n")
-    # as if consistnav_bt/navstack.py had been edited in an editable checkout since
+    # as if consistnav_bt/stack/navigation.py had been edited in an editable checkout since
     edited = json.loads(run_file.read_text())
-    edited["inputs"]["consistnav_bt/navstack.py"]["sha256"] = "0" * 64
+    edited["inputs"]["consistnav_bt/stack/navigation.py"]["sha256"] = "0" * 64
     run_file.write_text(json.dumps(edited))
     with pytest.raises(InputError) as info:
         run(tree, suite, out, resume=True)
-    assert "cannot resume: consistnav_bt/navstack.py changed since the run started; use a " \
+    assert "cannot resume: consistnav_bt/stack/navigation.py changed since the run started; use a " \
            "new --out or --force-resume" in str(info.value)
 
 

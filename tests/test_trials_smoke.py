@@ -99,7 +99,7 @@ def test_real_stack_records_are_the_same_on_1_worker_and_on_ray(smoke, tmp_path)
 BOOM = '''
 import py_trees
 
-from consistnav_bt.behaviour import Leaf
+from consistnav_bt.engine.behaviour import Leaf
 
 
 class Boom(Leaf):

@@ -46,11 +46,11 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from consistnav_bt import states
+from consistnav_bt.algo import states
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.reader import MISSING, Snapshot, Tick
 from consistnav_bt.errors import InputError
-from consistnav_bt.sim.types import ACTIONS
+from consistnav_bt.task import ACTIONS
 
 _TOKEN = re.compile(r"""
     (?P<space>\s+)

@@ -20,7 +20,7 @@ Two ways to hook it in (pick one; both record exactly one line per tick)
       so any code that calls ``tree.tick()`` is recorded; the step is read from
       ``/obs/step``. Use this when you tick the tree yourself.
     * ``post_tick=False``: call :meth:`on_tick` after each tick, e.g. pass
-      ``on_tick=recorder.on_tick`` to :func:`consistnav_bt.loop.run_episode`. The loop's
+      ``on_tick=recorder.on_tick`` to :func:`consistnav_bt.engine.loop.run_episode`. The loop's
       ``LoopResult.tick_seconds`` then excludes the recording cost. This is what the trial
       runner uses.
 
@@ -77,7 +77,7 @@ import msgspec
 import numpy as np
 import py_trees
 
-from consistnav_bt import blackboard
+from consistnav_bt.engine import blackboard
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.summary import (MAX_STR, SUMMARY_ONLY, ArrayCapture, _plain_attrs, capture_array,
                                          content_token, finish_captures, fingerprint, instance_attr, json_float,
@@ -471,7 +471,7 @@ class SnapshotRecorder:
         self.record()
 
     def on_tick(self, step: int, store: dict | None = None) -> None:
-        """The :func:`consistnav_bt.loop.run_episode` hook: record the tick just done."""
+        """The :func:`consistnav_bt.engine.loop.run_episode` hook: record the tick just done."""
         self.record(step)
 
     def record(self, step: int | None = None) -> dict[str, Any] | None:

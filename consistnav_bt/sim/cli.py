@@ -191,7 +191,7 @@ def cmd_render(args) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from consistnav_bt.sim.types import CameraSpec
+    from consistnav_bt.interfaces import CameraSpec
     from consistnav_bt.sim.world import PyBulletWorld
 
     out = _check_out(args.out)

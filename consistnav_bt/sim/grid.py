@@ -22,7 +22,7 @@ import skfmm
 from scipy import ndimage
 
 from consistnav_bt.sim.geometry import BoxSet
-from consistnav_bt.sim.types import AGENT_RADIUS_M
+from consistnav_bt.task import AGENT_RADIUS_M
 
 RESOLUTION_M = 0.05
 _CLEARANCE_CAP_M = 2.0

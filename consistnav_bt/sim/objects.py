@@ -28,21 +28,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-#: The six ObjectNav target categories (DESIGN.md).
-TARGETS: tuple[str, ...] = ("chair", "bed", "plant", "toilet", "tv_monitor", "sofa")
-#: Categories that are never a target; several look like one.
-DISTRACTORS: tuple[str, ...] = ("armchair", "bench", "picture", "decor_plant", "cabinet", "table")
-CATEGORIES: tuple[str, ...] = TARGETS + DISTRACTORS
+from consistnav_bt.task import CATEGORIES, DISTRACTORS, TARGET_CATEGORIES  # noqa: F401 (re-exported)
 
-#: Target -> the distractors (and other targets) built to look like it.
-LOOKALIKES: dict[str, tuple[str, ...]] = {
-    "sofa": ("armchair", "bench", "bed"),
-    "bed": ("bench", "sofa"),
-    "tv_monitor": ("picture",),
-    "plant": ("decor_plant",),
-    "chair": ("armchair",),
-    "toilet": (),
-}
+#: The categories are the task's (:mod:`consistnav_bt.task`); this module says how each is built.
+TARGETS = TARGET_CATEGORIES
 
 #: Default (width, depth, height) in metres, used when a spec leaves ``size`` out.
 DEFAULT_SIZE: dict[str, tuple[float, float, float]] = {

@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from consistnav_bt.sim.geometry import Box2D, boxes_overlap_depth
-from consistnav_bt.sim.objects import TARGETS
+from consistnav_bt.task import TARGET_CATEGORIES as TARGETS
 
 ROOM_TYPES: tuple[str, ...] = ("living_room", "bedroom", "kitchen", "bathroom", "hallway")
 DEFAULT_WALL_HEIGHT = 2.5

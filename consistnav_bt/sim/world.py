@@ -1,6 +1,6 @@
 """The pybullet world: a scene spec made solid, an agent that moves in it, an RGB-D camera.
 
-:class:`PyBulletWorld` implements the :class:`~consistnav_bt.sim.types.World` protocol in
+:class:`PyBulletWorld` implements the :class:`~consistnav_bt.interfaces.World` protocol in
 pybullet's DIRECT mode (no GUI, no physics stepping: everything is static and the agent is
 kinematic).
 
@@ -16,7 +16,7 @@ through a thin wall — the agent does not move at all (no sliding) and the next
 observation has ``collided=True``. LEFT/RIGHT turn 30 degrees in place; STOP does nothing.
 
 Camera. Mounted at 0.88 m looking along the heading, HFOV 79 degrees, 320x240 by default
-(:class:`~consistnav_bt.sim.types.CameraSpec`). ``getCameraImage`` with ER_TINY_RENDERER;
+(:class:`~consistnav_bt.interfaces.CameraSpec`). ``getCameraImage`` with ER_TINY_RENDERER;
 linear depth ``near * far / (far - (far - near) * z)`` from the z-buffer, NaN outside
 ``[depth_min, depth_max]`` and on the background. A render is cached per pose, so a
 blocked FORWARD or a STOP costs no render.
@@ -39,8 +39,16 @@ from consistnav_bt.errors import InputError
 from consistnav_bt.sim import objects as objlib
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance, segment_boxes_distance
 from consistnav_bt.sim.spec import ObjectSpec, SceneSpec
-from consistnav_bt.sim.types import (AGENT_RADIUS_M, FORWARD, FORWARD_STEP_M, LEFT, RIGHT, STOP,
-                                     TURN_ANGLE_RAD, CameraSpec, Observation)
+from consistnav_bt.task import (
+    AGENT_RADIUS_M,
+    FORWARD,
+    FORWARD_STEP_M,
+    LEFT,
+    RIGHT,
+    STOP,
+    TURN_ANGLE_RAD,
+)
+from consistnav_bt.interfaces import CameraSpec, Observation
 
 
 

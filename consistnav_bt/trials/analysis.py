@@ -20,7 +20,7 @@ import math
 import statistics
 from collections import Counter
 
-from consistnav_bt.perception.noise import lookalike_group
+from consistnav_bt.task import lookalike_group
 
 #: The kinds of failed episode, by how it ended.
 STOP_KINDS: tuple[str, ...] = (

@@ -24,12 +24,13 @@ from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import report as reporting
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
 from consistnav_bt.trials.lock import FolderLock
-from consistnav_bt.trials.runner import SNAPSHOT_MODES, run_trial
+from consistnav_bt.trials import run_trial
+from consistnav_bt.trials.runner import SNAPSHOT_MODES
 
 
 def parse_set(text: str):
     """``--set k=v``, the value read as a YAML scalar (the tree commands' parser)."""
-    from consistnav_bt.tree.cli import parse_set as tree_parse_set
+    from consistnav_bt.engine.tree.cli import parse_set as tree_parse_set
 
     return tree_parse_set(text)
 
@@ -199,7 +200,7 @@ def cmd_report(args) -> int:
 
 def cmd_render(args) -> int:
     from consistnav_bt.trials.render import render_episode
-    from consistnav_bt.trials.store import load_run
+    from consistnav_bt.trials import load_run
 
     _, records = load_run(args.dir)
     record = next((r for r in records if r["episode_id"] == args.episode_id), None)

@@ -10,9 +10,9 @@ worker process:
 2. build the pybullet world of the episode's scene
    (:class:`consistnav_bt.sim.world.PyBulletWorld`, odometry noise from
    ``protocol.odometry_noise``, seeded by the episode's seed) at the episode's start pose,
-   and the shared stack over it (:meth:`consistnav_bt.navstack.NavigationStack.for_world`,
+   and the shared stack over it (:meth:`consistnav_bt.stack.navigation.NavigationStack.for_world`,
    with the suite's ``perception:`` knobs, seeded by the episode's seed);
-3. run :func:`consistnav_bt.loop.run_episode` with three ``on_tick`` hooks: the
+3. run :func:`consistnav_bt.engine.loop.run_episode` with three ``on_tick`` hooks: the
    :class:`~consistnav_bt.trials.evidence.EvidenceTracker` (the cause rules' inputs), the
    :class:`~consistnav_bt.trials.trace.TraceRecorder` (for ``render``) and, with
    ``--snapshots``, the :class:`consistnav_bt.debug.recorder.SnapshotRecorder`;
@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from consistnav_bt.sim.types import CameraSpec
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.trials.evidence import EvidenceTracker, candidate_stats
 from consistnav_bt.trials.metrics import episode_spl
 from consistnav_bt.trials.trace import TraceRecorder, scene_summary, trace_path, write_trace
@@ -83,7 +83,7 @@ def worker_registry(home: str | None) -> Any:
 def warm_up(context: Any) -> None:
     """Import the simulator and load the registry before the first episode (called once by
     each worker), so that cost (about 0.7 s) is not billed to an episode's setup."""
-    import consistnav_bt.navstack  # noqa: F401
+    import consistnav_bt.stack.navigation  # noqa: F401
     import consistnav_bt.sim.world  # noqa: F401
 
     worker_registry(getattr(context, "home", None))
@@ -91,7 +91,7 @@ def warm_up(context: Any) -> None:
 
 def build_stack(world: Any, suite: Any, seed: int) -> Any:
     """The shared perception-mapping-planning stack over ``world`` (the suite's knobs)."""
-    from consistnav_bt.navstack import NavigationStack
+    from consistnav_bt.stack.navigation import NavigationStack
 
     return NavigationStack.for_world(world, noise=dict(suite.perception), seed=seed)
 
@@ -99,7 +99,7 @@ def build_stack(world: Any, suite: Any, seed: int) -> Any:
 def default_episode_fn(task: Any, context: Any) -> dict:
     """Run one episode of the real stack (see the module docstring); the record's fields."""
     from consistnav_bt.debug.recorder import SnapshotRecorder
-    from consistnav_bt.loop import run_episode
+    from consistnav_bt.engine.loop import run_episode
     from consistnav_bt.sim.episodes import evaluate_stop
     from consistnav_bt.sim.world import PyBulletWorld
     from consistnav_bt.tree import compile_file
@@ -141,7 +141,7 @@ def default_episode_fn(task: Any, context: Any) -> dict:
                              max_steps=suite.max_steps, episode_id=task.episode_id,
                              on_tick=on_tick)
         t_rec = time.perf_counter()
-        from consistnav_bt import blackboard
+        from consistnav_bt.engine import blackboard
 
         store = blackboard.storage()
         trace.finish(store)

@@ -1,7 +1,7 @@
 """What the failure-cause rules need, gathered tick by tick from the blackboard and the truth.
 
 The :class:`EvidenceTracker` is an ``on_tick(step, store)`` hook of
-:func:`consistnav_bt.loop.run_episode`. At every tick it looks at
+:func:`consistnav_bt.engine.loop.run_episode`. At every tick it looks at
 
 - ``/obs/seg`` (ground-truth segmentation): was a true target instance visible, i.e. did it
   cover at least ``visible_min_pixels`` pixels?
@@ -31,7 +31,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from consistnav_bt.states import Q_COMMIT
+from consistnav_bt.algo.states import Q_COMMIT
 
 #: Subgoal kinds that mean "pursuing a candidate" (``/plan/subgoal_kind``).
 PURSUIT_KINDS: frozenset[str] = frozenset({"approach", "verify", "dock"})
@@ -132,7 +132,7 @@ class EvidenceTracker:
         return int(hit[0].instance_id) if hit else -1
 
     def on_tick(self, step: int, store: dict) -> None:
-        """The :func:`~consistnav_bt.loop.run_episode` hook."""
+        """The :func:`~consistnav_bt.engine.loop.run_episode` hook."""
         if self.target_visible(store.get("/obs/seg")):
             self.visible_frames += 1
         true_hit = false_hit = False

@@ -34,7 +34,7 @@ What decides an episode, and how it is recorded:
     A false refusal costs a flag; a false acceptance silently mixes two programs' records.
 
     A label is the path relative to the checkout (``trees/subtrees/stability_guards.yaml``,
-    ``consistnav_bt/navstack.py``) or, in a wheel, to the package's content folder, so a
+    ``consistnav_bt/stack/navigation.py``) or, in a wheel, to the package's content folder, so a
     resume from another working directory finds the same labels; files elsewhere (a
     ``--home``, a temporary folder) are labelled by their absolute path.
 ``params``

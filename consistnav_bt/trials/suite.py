@@ -19,7 +19,7 @@ A suite (``scenes/suites/*.yaml``, DESIGN.md "Trials")::
 (:mod:`consistnav_bt.yaml_source`) and checks everything before anything runs: the shape
 and the types, ``scenes.params`` against the generator's params
 (:func:`~consistnav_bt.sim.generator.param_problems`), ``perception`` against the noise
-model's knob table (:func:`~consistnav_bt.perception.noise.knob_problems`) and
+model's knob table (:func:`~consistnav_bt.stack.perception.noise.knob_problems`) and
 ``protocol`` against the protocol table (:data:`~consistnav_bt.sim.episodes.PROTOCOL`).
 Every independent problem is collected and all are raised together as one
 :class:`SuiteError`, one line each, ``FILE:LINE:COL: error[bad-suite]: message``, pointing
@@ -36,16 +36,13 @@ from typing import Any
 
 from consistnav_bt import paths
 from consistnav_bt.diagnostics import DiagnosticInputError, Diagnostics, did_you_mean
-from consistnav_bt.perception.noise import knob_problems
+from consistnav_bt.stack.perception.noise import knob_problems
 from consistnav_bt.sim.catalog import GENERATORS
 from consistnav_bt.sim.episodes import PROTOCOL, protocol_problems
 from consistnav_bt.sim.generator import DEFAULT_PARAMS, param_problems
-from consistnav_bt.sim.types import MAX_STEPS, SUCCESS_DISTANCE_M
+from consistnav_bt.task import MAX_STEPS, SUCCESS_DISTANCE_M, TARGET_CATEGORIES
 from consistnav_bt.yaml_source import (SUITE_CODES, Map, Scalar, Seq, Value, describe, parse, quote,
                                        read_source)
-
-#: The six target categories of the task (DESIGN.md, "The simulated task").
-TARGET_CATEGORIES: tuple[str, ...] = ("chair", "bed", "plant", "toilet", "tv_monitor", "sofa")
 
 TOP_LEVEL_KEYS = ("version", "name", "description", "seed", "scenes", "episodes_per_scene",
                   "targets", "perception", "protocol")

@@ -1,0 +1,192 @@
+"""The Finite-State Executive Controller (FSEC), paper Sec. 3.4: predicates as pure functions.
+
+The seven states live in :mod:`consistnav_bt.algo.states`; in a tree they are ``state:``
+branches and ``transition:`` nodes, and the guards of every edge are the condition leaves of
+``behaviours/executive.py``, each thin over one function of this module. Here are those
+functions, so that each equation is testable with numbers computed by hand.
+
+The guarded commitment chain, eq. (fse_transition)::
+
+    SEARCH --strong_or_persistent--> SUSPECT --reconfirmed | stable_rank--> APPROACH
+    APPROACH --approach_to_verify | progress_saturated--> VERIFY
+    VERIFY --verified_gate--> FINAL_APPROACH --docked--> SUCCESS
+
+and the failure loop, eqs. (failure_route), (failure_update), with its three routes tried in
+the order the failover subtree lists them::
+
+    Q_commit --(invalidated, timed out, stalled, refuted)--> FAILOVER
+    FAILOVER --recently_verified_close--> VERIFY      (finish docking)
+    FAILOVER --failover budget left & a viable other--> APPROACH   (switch candidate)
+    FAILOVER --otherwise--> SEARCH                    (return to frontier search)
+
+Distances (DESIGN.md, "The executive, from the paper"): a candidate's ``mu`` is the
+object's centre, inside the furniture; every distance the agent closes is the *planner*
+distance from the agent to the candidate's *docking point* (a navigable point beside it,
+chosen by eq. (subgoal) among :meth:`NavQuery.docking_points`). :class:`Pursuit` holds
+those distances for the active candidate: ``d_now`` and ``d_best`` (the minimum so far).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from consistnav_bt.algo import states
+
+
+@dataclass
+class Pursuit:
+    """The pursuit of the active candidate i*, kept at ``/exec/pursuit``.
+
+    Attributes:
+        candidate: the candidate these numbers are for (-1: none).
+        d_now: planner distance from the agent to the docking point now (inf if none).
+        d_best: d_best_t = min over the pursuit of d_now (eq. verified_gate, stall detection).
+        ref: the distance the last improvement was measured against (improvement means
+            ``d_now < ref - eps_d``).
+        since_improve: steps since d_best last improved by ``eps_d``.
+        rank_hold: consecutive steps the candidate has been the top viable one.
+        started: step the pursuit of this candidate started.
+    """
+
+    candidate: int = -1
+    d_now: float = math.inf
+    d_best: float = math.inf
+    ref: float = math.inf
+    since_improve: int = 0
+    rank_hold: int = 0
+    started: int = 0
+
+    def restart(self, candidate: int, t: int) -> None:
+        """Start tracking ``candidate`` from scratch at step ``t``."""
+        self.candidate = candidate
+        self.d_now = self.d_best = self.ref = math.inf
+        self.since_improve = 0
+        self.rank_hold = 0
+        self.started = t
+
+    def observe(self, d_now: float, eps_d: float) -> bool:
+        """Fold one distance sample; True if d_best improved by at least ``eps_d``."""
+        self.d_now = d_now
+        if d_now < self.d_best:
+            self.d_best = d_now
+        if d_now < self.ref - eps_d or (math.isinf(self.ref) and math.isfinite(d_now)):
+            self.ref = d_now
+            self.since_improve = 0
+            return True
+        self.since_improve += 1
+        return False
+
+
+# -- SEARCH -> SUSPECT -----------------------------------------------------------------
+
+def strong_or_persistent(c_hat: float, m_plus: float, tau_strong: float, m_persist: int) -> bool:
+    """SEARCH -> SUSPECT: the top viable candidate is *strong* (``c_hat >= tau_strong``) or
+    *persistent* (seen in at least ``m_persist`` frames)."""
+    return c_hat >= tau_strong or m_plus >= m_persist
+
+
+# -- SUSPECT -> APPROACH ---------------------------------------------------------------
+
+def reconfirmed(last_update: int, since_step: int) -> bool:
+    """SUSPECT -> APPROACH by re-confirmation: a target observation after ``since_step``
+    (the step SUSPECT was entered)."""
+    return last_update > since_step
+
+
+def stable_rank(rank_hold: int, k_rank: int) -> bool:
+    """SUSPECT -> APPROACH by stable rank: top of the viable ranking ``k_rank`` steps running."""
+    return rank_hold >= k_rank
+
+
+# -- APPROACH -> VERIFY ----------------------------------------------------------------
+
+def verify_radius(k_app: int, r_v: float, r_extra: float, n_verify: int) -> float:
+    """The radius of eq. (approach_to_verify): ``r_v + I[k_app >= N_verify] r_extra``."""
+    return r_v + (r_extra if k_app >= n_verify else 0.0)
+
+
+def approach_to_verify(d: float, k_app: int, r_v: float, r_extra: float, n_verify: int) -> bool:
+    """Eq. (approach_to_verify): ``d(p_t, i*) <= r_v + I[k_app >= N_verify] r_extra``.
+
+    ``d`` is the planner distance to the docking point; ``k_app`` the steps spent in APPROACH.
+    After ``N_verify`` steps of approach the radius widens by ``r_extra``, so a pursuit that
+    cannot get quite close still gets verified.
+    """
+    return d <= verify_radius(k_app, r_v, r_extra, n_verify)
+
+
+def progress_saturated(since_improve: int, patience: int) -> bool:
+    """APPROACH -> VERIFY when approach progress saturates: d_best has not improved by
+    eps_d for ``patience`` steps."""
+    return since_improve >= patience
+
+
+# -- VERIFY -> FINAL_APPROACH ----------------------------------------------------------
+
+@dataclass(frozen=True)
+class GateResult:
+    """The verdict of eq. (verified_gate): ``passed``, and the names of the failing terms."""
+
+    passed: bool
+    failing: tuple[str, ...]
+
+    def __bool__(self) -> bool:
+        return self.passed
+
+
+def verified_gate(h: int, d_best: float, kappa: float, m_plus: float, m_minus: float,
+                  eta_bar: float, r_stop: float, tau_conf: float, m_obs: int, tau_itm: float,
+                  min_hits: int = 2) -> GateResult:
+    """Eq. (verified_gate), the bounded semantic-geometric gate::
+
+        h_t >= 2,  d_best_t <= r_stop,  kappa_t >= tau_conf,
+        m+ >= M_obs,  m+ > m-,  eta_bar_t >= tau_itm
+
+    ``h``, ``kappa``, ``eta_bar`` are the target hits, maximum score and mean ITM of the
+    verification window (:meth:`CandidateMemory.window`); ``d_best`` the best planner
+    distance to the docking point; ``m+``/``m-`` the candidate's counts.
+    """
+    terms = (
+        ("hits", h >= min_hits),
+        ("d_best", d_best <= r_stop),
+        ("kappa", kappa >= tau_conf),
+        ("m_obs", m_plus >= m_obs),
+        ("dominance", m_plus > m_minus),
+        ("itm", eta_bar >= tau_itm),
+    )
+    failing = tuple(name for name, ok in terms if not ok)
+    return GateResult(not failing, failing)
+
+
+# -- FINAL_APPROACH -> SUCCESS ---------------------------------------------------------
+
+def docked(d_now: float, r_dock: float) -> bool:
+    """FINAL_APPROACH -> SUCCESS: the agent is within ``r_dock`` (planner distance) of the
+    docking point now."""
+    return d_now <= r_dock
+
+
+# -- the failure loop ------------------------------------------------------------------
+
+def timed_out(step: int, entered_step: int, budget: int) -> bool:
+    """A committed state held for ``budget`` steps without leaving it."""
+    return step - entered_step >= budget
+
+
+def recently_verified_close(verified_step: int, step: int, recent_steps: int,
+                            d_now: float, r_close: float) -> bool:
+    """Failover route 1, "complete docking for a recently verified close candidate": the
+    active candidate passed the verified gate within ``recent_steps`` steps and its docking
+    point is within ``r_close`` (planner distance)."""
+    return verified_step >= 0 and step - verified_step <= recent_steps and d_now <= r_close
+
+
+def failover_budget_left(used: int, budget: int) -> bool:
+    """Failover route 2 needs budget: fewer than ``budget`` candidate switches so far."""
+    return used < budget
+
+
+def can_return_to(state: str) -> bool:
+    """Eq. (failure_update): FAILOVER may only return to Q_return."""
+    return state in states.Q_RETURN

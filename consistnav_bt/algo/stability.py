@@ -1,0 +1,322 @@
+"""Stability-Aware Action Control (SAAC), paper Sec. 3.5: subgoal choice and the four guards.
+
+Pure functions and small state records; the guard leaves of ``behaviours/guards.py`` are
+thin over them and run after ``PlanAction``, in the order the YAML file lists them.
+
+* eq. (subgoal): :func:`subgoal_costs`, :func:`choose_subgoal`, :func:`docking_point`;
+* anti-spin: :class:`SpinBudget` (b_spin, delta_move), :func:`suppress_turn` (B_spin),
+  :func:`translation_escape` (the resampled subgoal with a minimum translation margin);
+* stall detection: :class:`StallTracker` (the stall counter s_t), :func:`stalled` (K_s, with
+  d_best and eps_d tracked by :class:`consistnav_bt.algo.executive.Pursuit`),
+  :func:`stall_response` (verification, recovery or failover by strength and proximity);
+* bounded recovery: :class:`RecoveryState` (the escape budget B_r), :func:`escape_subgoal`;
+* verified stop: :func:`stop_outside_success`, :func:`turn_toward` (the heading reset).
+
+Angles: theta is counter-clockwise from +x; LEFT turns counter-clockwise (theta grows).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from consistnav_bt.algo import states
+from consistnav_bt.task import FORWARD, FORWARD_STEP_M, LEFT, RIGHT, STOP
+
+TURNS = (LEFT, RIGHT)
+
+
+# -- eq. (subgoal) -------------------------------------------------------------------------
+
+def in_regions(points: np.ndarray, regions, radius: float) -> np.ndarray:
+    """Bool mask of ``points`` (K, 2) lying within ``radius`` of any of ``regions`` (R, 2)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if regions is None or len(regions) == 0 or len(pts) == 0:
+        return np.zeros(len(pts), dtype=bool)
+    reg = np.asarray(regions, dtype=np.float64).reshape(-1, 2)
+    diff = pts[:, None, :] - reg[None, :, :]
+    return (np.einsum("krd,krd->kr", diff, diff) <= radius * radius).any(axis=1)
+
+
+def subgoal_costs(points: np.ndarray, mu: np.ndarray, visited, failed, lambda_v: float,
+                  lambda_f: float, region_radius: float, agent_d: np.ndarray | None = None,
+                  w_agent: float = 0.0) -> np.ndarray:
+    """The objective of eq. (subgoal) for each candidate subgoal gamma in ``points``::
+
+        d(gamma, mu) + lambda_v I[gamma in R_t] + lambda_f I[gamma in F_t]  (+ w_agent d(p, gamma))
+
+    ``d(gamma, mu)`` is Euclidean (mu is inside the furniture, so it has no planner
+    distance); ``agent_d``, the planner distance from the agent to each gamma, enters with a
+    small weight ``w_agent`` as a tie-break towards the near side of the object, and makes an
+    unreachable gamma (inf) never chosen.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    cost = np.linalg.norm(pts - np.asarray(mu, dtype=np.float64)[None, :2], axis=1)
+    cost = cost + lambda_v * in_regions(pts, visited, region_radius)
+    cost = cost + lambda_f * in_regions(pts, failed, region_radius)
+    if agent_d is not None:
+        ad = np.asarray(agent_d, dtype=np.float64).reshape(-1)
+        finite = np.isfinite(ad)
+        cost = np.where(finite, cost + w_agent * np.where(finite, ad, 0.0), np.inf)
+    return cost
+
+
+def choose_subgoal(points: np.ndarray, mu: np.ndarray, visited, failed, lambda_v: float,
+                   lambda_f: float, region_radius: float, agent_d: np.ndarray | None = None,
+                   w_agent: float = 0.0) -> int:
+    """gamma_t* of eq. (subgoal): the index of the cheapest point, or -1 (none, or all inf)."""
+    if len(points) == 0:
+        return -1
+    cost = subgoal_costs(points, mu, visited, failed, lambda_v, lambda_f, region_radius,
+                         agent_d, w_agent)
+    k = int(np.argmin(cost))
+    return k if math.isfinite(cost[k]) else -1
+
+
+def docking_point(nav, mu: np.ndarray, r_min: float, r_max: float, visited, failed,
+                  lambda_v: float, lambda_f: float, region_radius: float,
+                  w_agent: float = 0.1, widen: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0)):
+    """The docking point of a candidate: eq. (subgoal) over ``nav.docking_points``.
+
+    Tries the ring ``r_min..r_max`` around ``mu`` first (ApexNav approaches to 0.5-0.85 m of
+    the object), then rings widened by the factors in ``widen`` (a large object's centre can
+    be farther than ``r_max`` from any free cell). Returns ``(x, y)`` or None.
+    """
+    for factor in widen:
+        pts = np.asarray(nav.docking_points(np.asarray(mu, dtype=np.float64), r_min,
+                                            r_max * factor)).reshape(-1, 2)
+        if len(pts) == 0:
+            continue
+        agent_d = np.asarray(nav.distances(pts), dtype=np.float64)
+        k = choose_subgoal(pts, mu, visited, failed, lambda_v, lambda_f, region_radius,
+                           agent_d, w_agent)
+        if k >= 0:
+            return pts[k].copy()
+    return None
+
+
+# -- anti-spin ---------------------------------------------------------------------------
+
+def angle_diff(a: float, b: float) -> float:
+    """The signed difference ``a - b`` wrapped to (-pi, pi]."""
+    d = (a - b + math.pi) % (2.0 * math.pi) - math.pi
+    return math.pi if d == -math.pi else d
+
+
+def spin_step(b_spin: int, dp: float, dtheta: float, delta_move: float) -> int:
+    """One update of the spin budget b_spin (Sec. 3.5, anti-spin control).
+
+    Grows by one when ``dtheta > 0`` but ``dp < delta_move`` (a pure turn), resets to 0
+    after a translation of at least ``delta_move``, and is unchanged otherwise (a blocked
+    FORWARD moves neither).
+    """
+    if dp >= delta_move:
+        return 0
+    if dtheta > 1e-6:
+        return b_spin + 1
+    return b_spin
+
+
+@dataclass
+class SpinBudget:
+    """Anti-spin state at ``/guard/spin``: b_spin and the pose it was last updated from."""
+
+    b_spin: int = 0
+    prev: np.ndarray | None = None
+    suppressed: int = 0
+
+    def update(self, pose: np.ndarray, delta_move: float) -> int:
+        """Fold the motion from the previous pose to ``pose``; returns b_spin."""
+        pose = np.asarray(pose, dtype=np.float64)
+        if self.prev is not None:
+            dp = float(math.hypot(pose[0] - self.prev[0], pose[1] - self.prev[1]))
+            dtheta = abs(angle_diff(float(pose[2]), float(self.prev[2])))
+            self.b_spin = spin_step(self.b_spin, dp, dtheta, delta_move)
+        self.prev = pose.copy()
+        return self.b_spin
+
+
+def suppress_turn(b_spin: int, action: str | None, b_max: int) -> bool:
+    """True if ``action`` is a pure turn that the spin budget forbids (``b_spin >= B_spin``)."""
+    return action in TURNS and b_spin >= b_max
+
+
+def translation_escape(pose: np.ndarray, nav, margin: float, n_dirs: int = 12):
+    """The resampled subgoal of anti-spin control: a translation of at least ``margin``.
+
+    Looks at points ``margin`` away in ``n_dirs`` directions, nearest to the heading first,
+    and takes the first whose path start (one FORWARD step) and end are free. Returns
+    ``(action, subgoal)``: FORWARD if that direction is straight ahead, else the turn towards
+    it; ``(None, None)`` if no direction is free.
+    """
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    step = 2.0 * math.pi / n_dirs
+    offsets = sorted((k * step for k in range(-(n_dirs // 2) + 1, n_dirs // 2 + 1)), key=abs)
+    for off in offsets:
+        a = th + off
+        c, s = math.cos(a), math.sin(a)
+        first = np.array([x + FORWARD_STEP_M * c, y + FORWARD_STEP_M * s])
+        goal = np.array([x + margin * c, y + margin * s])
+        if nav.is_free(first) and nav.is_free(goal):
+            if abs(off) < 1e-9:
+                return FORWARD, goal
+            return (LEFT if off > 0 else RIGHT), goal
+    return None, None
+
+
+# -- stall detection -----------------------------------------------------------------------
+
+@dataclass
+class StallTracker:
+    """Stall-detection state at ``/guard/stall``: the stall counter s_t.
+
+    Two counts, both restarted when the candidate or the state changes: ``no_move``, the
+    consecutive steps with ``dp < delta_move`` (physical progress), and ``no_improve``, the
+    steps since the planner distance to the docking point last fell by ``eps_d`` below the
+    best so far (semantic progress; d_best of Sec. 3.5).
+    """
+
+    no_move: int = 0
+    no_improve: int = 0
+    ref: float = math.inf
+    prev: np.ndarray | None = None
+    candidate: int = -1
+    state: str = ""
+    triggers: int = 0
+
+    def restart(self) -> None:
+        self.no_move = 0
+        self.no_improve = 0
+        self.ref = math.inf
+
+    def update(self, pose: np.ndarray, d_now: float, delta_move: float, eps_d: float,
+               candidate: int, state: str) -> tuple[int, int]:
+        """Fold one step; returns ``(no_move, no_improve)``."""
+        pose = np.asarray(pose, dtype=np.float64)
+        if candidate != self.candidate or state != self.state:
+            self.restart()
+            self.candidate, self.state = candidate, state
+        elif self.prev is not None:
+            dp = float(math.hypot(pose[0] - self.prev[0], pose[1] - self.prev[1]))
+            self.no_move = self.no_move + 1 if dp < delta_move else 0
+        if d_now < self.ref - eps_d or (math.isinf(self.ref) and math.isfinite(d_now)):
+            self.ref = d_now
+            self.no_improve = 0
+        else:
+            self.no_improve += 1
+        self.prev = pose.copy()
+        return self.no_move, self.no_improve
+
+
+def stalled(no_move: int, no_improve: int, k_s: int) -> bool:
+    """Stall (Sec. 3.5): ``dp < delta_move`` for K_s steps, or d_best not improved by eps_d
+    for K_s steps."""
+    return no_move >= k_s or no_improve >= k_s
+
+
+def log_event(events: list, step: int, guard: str, event: str, **detail) -> None:
+    """Append one guard intervention to the ``/guard/events`` log."""
+    events.append({"step": int(step), "guard": guard, "event": event, **detail})
+
+
+def stall_response(state: str, d_now: float, close_radius: float, strong: bool,
+                   recovery_available: bool) -> str:
+    """What a stall triggers, "according to candidate strength and proximity".
+
+    * ``"verify"``: stalled in APPROACH close to the candidate (within ``close_radius``):
+      verify it from here;
+    * ``"recovery"``: a strong candidate that is not close: try a bounded escape;
+    * ``"failover"``: a weak candidate, or no recovery left: give the commitment up.
+    """
+    if state == states.APPROACH and d_now <= close_radius:
+        return "verify"
+    if strong and recovery_available:
+        return "recovery"
+    return "failover"
+
+
+# -- bounded recovery ----------------------------------------------------------------------
+
+@dataclass
+class RecoveryState:
+    """Bounded-recovery state at ``/guard/recovery``.
+
+    Attributes:
+        active: an escape is under way.
+        started: step it started.
+        subgoal: the escape subgoal.
+        candidate: the candidate whose pursuit stalled.
+        start_best: d_best when it started (progress = improving on it by eps_d).
+        requested: a guard asked for a recovery this step (StallDetector, VerifiedStop).
+        count: recoveries started for ``candidate``.
+        used: steps spent in the current escape.
+    """
+
+    active: bool = False
+    started: int = -1
+    subgoal: np.ndarray | None = None
+    candidate: int = -1
+    start_best: float = math.inf
+    requested: str = ""
+    count: int = 0
+    used: int = 0
+    episodes: list = field(default_factory=list)
+
+    def start(self, step: int, subgoal: np.ndarray | None, candidate: int, d_best: float) -> None:
+        if candidate != self.candidate:
+            self.count = 0
+        self.active = True
+        self.started = step
+        self.subgoal = subgoal
+        self.candidate = candidate
+        self.start_best = d_best
+        self.count += 1
+        self.used = 0
+        self.requested = ""
+
+    def finish(self, outcome: str, step: int) -> None:
+        self.episodes.append({"start": self.started, "end": step, "steps": self.used,
+                              "outcome": outcome, "candidate": self.candidate})
+        self.active = False
+        self.subgoal = None
+
+
+def escape_subgoal(pose: np.ndarray, nav, failed, radius: float, region_radius: float,
+                   n_dirs: int = 12) -> np.ndarray | None:
+    """An escape subgoal for bounded recovery: a free, reachable point ``radius`` away.
+
+    Prefers directions away from the heading the agent was stuck along (cost
+    ``cos(angle off heading)``), and avoids failed regions F_t (cost +2). None if nothing
+    around is free and reachable.
+    """
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    angles = th + np.arange(n_dirs) * (2.0 * math.pi / n_dirs)
+    pts = np.stack([x + radius * np.cos(angles), y + radius * np.sin(angles)], axis=1)
+    free = np.array([bool(nav.is_free(p)) for p in pts])
+    if not free.any():
+        return None
+    dist = np.asarray(nav.distances(pts), dtype=np.float64)
+    cost = np.cos(angles - th) + 2.0 * in_regions(pts, failed, region_radius)
+    cost = np.where(free & np.isfinite(dist), cost, np.inf)
+    k = int(np.argmin(cost))
+    return pts[k].copy() if math.isfinite(cost[k]) else None
+
+
+# -- verified stop -------------------------------------------------------------------------
+
+def stop_outside_success(action: str | None, state: str) -> bool:
+    """The verified stop check: a STOP proposed in any state but SUCCESS must be intercepted."""
+    return action == STOP and state != states.SUCCESS
+
+
+def heading_error(pose: np.ndarray, xy: np.ndarray) -> float:
+    """Signed angle from the agent's heading to ``xy`` (positive: ``xy`` is to the left)."""
+    bearing = math.atan2(float(xy[1]) - float(pose[1]), float(xy[0]) - float(pose[0]))
+    return angle_diff(bearing, float(pose[2]))
+
+
+def turn_toward(pose: np.ndarray, xy: np.ndarray) -> str:
+    """The heading-reset turn: LEFT if ``xy`` is to the left of the heading, else RIGHT."""
+    return LEFT if heading_error(pose, xy) > 0 else RIGHT

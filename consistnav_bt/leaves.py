@@ -1,0 +1,41 @@
+"""Leaves, the public API: what a module of a ``behaviours/`` folder imports to write a leaf.
+
+A leaf is a :class:`Leaf` subclass with ``PARAMS`` (:class:`Param` each), the blackboard keys
+it ``READS`` and ``WRITES``, the state edges it ``FORCES``, and an ``update()`` returning a
+:class:`Status` (``docs/behaviours.md``)::
+
+    from consistnav_bt.leaves import Leaf, Param, Status
+
+    class TargetSeen(Leaf):
+        \"\"\"SUCCESS when a detection of the target scored at least ``min_score``.
+
+        Usage in YAML::
+
+            - TargetSeen: {min_score: 0.5}
+        \"\"\"
+
+        PARAMS = {"min_score": Param(float, 0.3, "lowest score that counts", range=(0.0, 1.0))}
+        READS = ("/perception/detections", "/episode/target")
+
+        def update(self):
+            target = self.read("/episode/target")
+            seen = any(d.category == target and d.score >= self.p.min_score
+                       for d in self.read("/perception/detections"))
+            return Status.SUCCESS if seen else Status.FAILURE
+
+Also here, for leaves and their tests: :mod:`blackboard` (``reset``, ``storage``,
+``NAMESPACES``, ``define``), :mod:`states` (the seven executive states, ``Q_COMMIT``,
+``Q_RETURN``), the task's actions and the :class:`~consistnav_bt.interfaces.Detection` a
+leaf reads at ``/perception/detections``.
+"""
+
+from py_trees.common import Status
+
+from consistnav_bt.algo import states
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf, Param, ParamError
+from consistnav_bt.interfaces import Detection
+from consistnav_bt.task import ACTIONS, FORWARD, LEFT, RIGHT, STOP
+
+__all__ = ["ACTIONS", "Detection", "FORWARD", "LEFT", "Leaf", "Param", "ParamError", "RIGHT", "STOP",
+           "Status", "blackboard", "states"]
