@@ -454,7 +454,7 @@ def test_a_gunzipped_snapshot_reads_too(recorded, tmp_path):
     (b"", "empty"),
     (b"hello world\n", "not gzip"),
     (gzip.compress(b"just some text\n"), "not a consistnav-bt snapshot header"),
-    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 2}\n'), "version 2"),
+    (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 3}\n'), "version 3"),
     (gzip.compress(b'{"format": "consistnav-bt-snapshot", "version": 1, "tree": {"nodes": 3}}\n'), "malformed"),
     (gzip.compress(b"no newline"), "no header line"),
     # a header whose children point back up: replaying it would walk the cycle for ever

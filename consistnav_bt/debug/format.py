@@ -1,4 +1,4 @@
-"""The snapshot file format, version 1: its name, its status codes and the tree structure.
+"""The snapshot file format, versions 1 and 2: its name, its status codes and the tree structure.
 
 A snapshot is a gzip file of JSON Lines (see ``docs/snapshots.md``)::
 
@@ -8,12 +8,18 @@ A snapshot is a gzip file of JSON Lines (see ``docs/snapshots.md``)::
     {"end": true, "ticks": 2}
 
 The header holds the tree's structure as a list of nodes in pre-order, so node ``i`` of the
-list is character ``i`` of every tick's ``status`` string. This module builds that structure
+list is character ``i`` of every tick's ``status`` string.
+
+Version 2 (written since the viewer) is version 1 plus: each leaf's ``params``, ``reads`` and
+``writes`` in its node entry (:func:`node_details`), a header ``recording`` object, and, when
+recorded at the frames level, a ``view`` object on tick lines
+(:mod:`consistnav_bt.debug.frames`). Readers read both versions. This module builds that structure
 from a py_trees tree and owns the codes; the recorder writes them, the reader checks them.
 """
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import Any
 
 import py_trees
@@ -22,8 +28,10 @@ from py_trees.common import Status
 
 #: The ``format`` field of every snapshot header.
 FORMAT = "consistnav-bt-snapshot"
-#: The format version this code writes and reads.
-VERSION = 1
+#: The format version this code writes.
+VERSION = 2
+#: The format versions this code reads.
+VERSIONS = (1, 2)
 
 #: One character per node status in a tick's ``status`` string.
 STATUS_CODES: dict[Status, str] = {
@@ -96,3 +104,22 @@ def _source(source: Any) -> list[Any] | None:
         file, line, col = source
         return [str(file), int(line), int(col)]
     return None
+
+
+def node_details(node: py_trees.behaviour.Behaviour) -> dict[str, Any]:
+    """What version 2 adds to a node's header entry: ``params`` (the compiler's resolved
+    params, summarised) and the blackboard keys its class ``reads`` and ``writes``; each only
+    when the node has them (py_trees' own composites have none)."""
+    from consistnav_bt.debug.summary import summarise
+
+    out: dict[str, Any] = {}
+    params = getattr(node, "params", None)
+    if not isinstance(params, dict) and isinstance(getattr(node, "p", None), SimpleNamespace):
+        params = vars(node.p)  # a Leaf built in Python: its resolved params
+    if isinstance(params, dict) and params:
+        out["params"] = {str(k): summarise(v) for k, v in params.items()}
+    for attr, key in (("READS", "reads"), ("WRITES", "writes")):
+        keys = getattr(type(node), attr, None)
+        if isinstance(keys, (tuple, list)) and keys:
+            out[key] = [str(k) for k in keys]
+    return out

@@ -57,6 +57,10 @@ class Node:
     kind: str
     source: tuple[str, int, int] | None
     children: tuple[int, ...]
+    #: Version 2: the leaf's params (summaries) and the blackboard keys its class declares.
+    params: dict[str, Any] | None = None
+    reads: tuple[str, ...] = ()
+    writes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,8 @@ class Tick:
     status: str
     changed: dict[str, Any]
     removed: tuple[str, ...] = ()
+    #: Version 2 at the frames level: what the viewer draws (:mod:`consistnav_bt.debug.frames`).
+    view: dict[str, Any] | None = None
 
     def status_of(self, node_id: int) -> str:
         """``SUCCESS``, ``FAILURE``, ``RUNNING``, ``INVALID`` or ``NOT_TICKED``."""
@@ -89,6 +95,8 @@ class Tick:
                 "status": self.status, "changed": self.changed}
         if self.removed:
             line["removed"] = list(self.removed)
+        if self.view is not None:
+            line["view"] = self.view
         return line
 
 
@@ -117,6 +125,16 @@ class Snapshot:
     @property
     def meta(self) -> dict[str, Any]:
         return self.header.get("meta") or {}
+
+    @property
+    def version(self) -> int:
+        return int(self.header.get("version", 1))
+
+    @property
+    def recording(self) -> dict[str, Any]:
+        """Version 2's ``recording`` object (``{"frames": false}`` for version 1)."""
+        rec = self.header.get("recording")
+        return rec if isinstance(rec, dict) else {"frames": False}
 
     @property
     def sources(self) -> dict[str, str]:
@@ -288,9 +306,10 @@ def _parse_header(name: str, line: bytes) -> tuple[dict[str, Any], list[Node]]:
     if not isinstance(header, dict) or header.get("format") != fmt.FORMAT:
         raise SnapshotError(name, not_snapshot.format(f"no \"format\": \"{fmt.FORMAT}\""))
     version = header.get("version")
-    if version != fmt.VERSION:
+    if type(version) is not int or version not in fmt.VERSIONS:
+        readable = " and ".join(str(v) for v in fmt.VERSIONS)
         raise SnapshotError(name, f"snapshot format version {version!r} is not supported (this "
-                                  f"consistnav-bt reads version {fmt.VERSION}); use the consistnav-bt "
+                                  f"consistnav-bt reads versions {readable}); use the consistnav-bt "
                                   "that wrote it", code="snapshot-version")
     try:
         nodes = [_parse_node(i, n) for i, n in enumerate(header["tree"]["nodes"])]
@@ -299,6 +318,8 @@ def _parse_header(name: str, line: bytes) -> tuple[dict[str, Any], list[Node]]:
         check_tree_shape(nodes)
         if not isinstance(header.get("sources", {}), dict) or not isinstance(header.get("meta", {}), dict):
             raise ValueError("sources and meta must be objects")
+        if not isinstance(header.get("recording", {}), dict):
+            raise ValueError("recording must be an object")
     except (KeyError, TypeError, ValueError) as exc:
         raise SnapshotError(name, f"the snapshot header is malformed ({exc}); the file was not "
                                   "written by this recorder or was edited", code="snapshot-header") from None
@@ -330,10 +351,17 @@ def _parse_node(i: int, n: dict[str, Any]) -> Node:
     source = n.get("source")
     if source is not None and not (isinstance(source, list) and len(source) == 3):
         raise ValueError(f"node {i} has source {source!r}, not [file, line, col]")
+    params = n.get("params")
+    if params is not None and not isinstance(params, dict):
+        raise ValueError(f"node {i} has params {params!r}, not an object")
+    reads, writes = n.get("reads", ()), n.get("writes", ())
+    if not isinstance(reads, list | tuple) or not isinstance(writes, list | tuple):
+        raise ValueError(f"node {i} has reads or writes that are not lists")
     return Node(id=i, name=str(n["name"]), type=str(n.get("type", "")), cls=str(n.get("class", "")),
                 kind=str(n.get("kind", "behaviour")),
                 source=(str(source[0]), int(source[1]), int(source[2])) if source else None,
-                children=tuple(int(c) for c in n.get("children", ())))
+                children=tuple(int(c) for c in n.get("children", ())),
+                params=params, reads=tuple(str(k) for k in reads), writes=tuple(str(k) for k in writes))
 
 
 def _parse_tick(obj: Any, expected: int, n_nodes: int) -> Tick | str:
@@ -349,5 +377,8 @@ def _parse_tick(obj: Any, expected: int, n_nodes: int) -> Tick | str:
     removed = obj.get("removed", [])
     if not isinstance(changed, dict) or not isinstance(removed, list):
         return "changed must be an object and removed a list"
+    view = obj.get("view")
+    if view is not None and not isinstance(view, dict):
+        return "view must be an object"
     return Tick(index=expected, step=obj.get("step"), state=obj.get("state"), action=obj.get("action"),
-                status=status, changed=changed, removed=tuple(str(k) for k in removed))
+                status=status, changed=changed, removed=tuple(str(k) for k in removed), view=view)

@@ -56,6 +56,13 @@ Example::
 
     with SnapshotRecorder("runs/ep3.snap.jsonl.gz", compiled, meta={"episode": "ep3", "seed": 7}) as rec:
         result = run_episode(compiled.tree, world, stack, target, on_tick=rec.on_tick)
+
+The frames level
+    ``frames=True`` adds to every tick line a ``view`` object with what the viewer page
+    draws: the camera frame (a 160-pixel-wide JPEG), the detection boxes, the map's changed
+    cells, every frontier and every candidate (:mod:`consistnav_bt.debug.frames`). Without
+    it the tick lines are exactly version 1's and cost what they cost there; the header (format
+    version 2) adds each leaf's params and blackboard keys and a ``recording`` object either way.
 """
 
 from __future__ import annotations
@@ -72,6 +79,7 @@ import py_trees
 
 from consistnav_bt import blackboard
 from consistnav_bt.debug import format as fmt
+from consistnav_bt.debug.frames import ViewCapture, recording_info
 from consistnav_bt.debug.summary import (MAX_STR, SUMMARY_ONLY, ArrayCapture, _plain_attrs, capture_array,
                                          content_token, finish_captures, fingerprint, instance_attr, json_float,
                                          summarise)
@@ -344,13 +352,16 @@ class SnapshotRecorder:
         post_tick: also record from a post-tick handler (see the module docstring).
         flush_every, flush_seconds: the flush policy (see the module docstring).
         level: gzip compression level, 1 (fast) to 9 (small).
+        frames: record the viewer's ``view`` on every tick (camera frames, map deltas, every
+            frontier and candidate; see :mod:`consistnav_bt.debug.frames`).
 
     Use :meth:`attach` / :meth:`close`, or the recorder as a context manager.
     """
 
     def __init__(self, path: str | os.PathLike, tree: Any, sources: dict[str, str] | None = None,
                  meta: dict[str, Any] | None = None, *, post_tick: bool = True,
-                 flush_every: int = 50, flush_seconds: float = 2.0, level: int = 1):
+                 flush_every: int = 50, flush_seconds: float = 2.0, level: int = 1,
+                 frames: bool = False):
         compiled_name = None
         if not isinstance(tree, py_trees.trees.BehaviourTree) and isinstance(
                 getattr(tree, "tree", None), py_trees.trees.BehaviourTree):
@@ -372,6 +383,8 @@ class SnapshotRecorder:
         self.flush_every = flush_every
         self.flush_seconds = flush_seconds
         self.level = level
+        self.frames = bool(frames)
+        self._view = ViewCapture() if self.frames else None
         #: Ticks recorded so far (the next tick's index).
         self.ticks = 0
         self._nodes = fmt.tree_nodes(tree.root)
@@ -389,13 +402,17 @@ class SnapshotRecorder:
 
     # -- lifecycle ------------------------------------------------------------------------
     def header(self) -> dict[str, Any]:
-        """The header line: format, version, tree structure, sources and meta."""
+        """The header line: format, version, tree structure, sources, meta and recording."""
+        nodes = fmt.tree_structure(self.tree.root)
+        for entry, node in zip(nodes, self._nodes):
+            entry.update(fmt.node_details(node))
         return {
             "format": fmt.FORMAT,
             "version": fmt.VERSION,
-            "tree": {"name": str(self.meta.get("tree")), "nodes": fmt.tree_structure(self.tree.root)},
+            "tree": {"name": str(self.meta.get("tree")), "nodes": nodes},
             "sources": self.sources,
             "meta": summarise(self.meta),
+            "recording": recording_info(self.frames),
         }
 
     def attach(self) -> SnapshotRecorder:
@@ -490,6 +507,10 @@ class SnapshotRecorder:
         }
         if removed:
             line["removed"] = removed
+        if self._view is not None:
+            view = self._view.capture(store)
+            if view is not None:
+                line["view"] = view
         self._buffer.append(line)
         self.ticks += 1
         if len(self._buffer) >= self.flush_every or time.monotonic() - self._last_flush >= self.flush_seconds:

@@ -59,6 +59,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="continue the run in --out: skip finished episodes")
     p.add_argument("--snapshots", choices=SNAPSHOT_MODES, default="none",
                    help="tick snapshots into DIR/snapshots/ (consistnav-bt replay reads them)")
+    p.add_argument("--frames", action="store_true",
+                   help="with --snapshots: also record camera frames, map changes and every "
+                        "frontier and candidate, for `consistnav-bt view` (docs/viewer.md)")
     p.add_argument("--set", dest="overrides", action="append", type=parse_set, default=[],
                    metavar="K=V", help="override a tree param (repeatable)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -123,13 +126,26 @@ def _print_summary(summary: dict, out: Path) -> None:
     print(f"wrote {out / 'episodes.jsonl'} and {out / 'summary.json'}", file=sys.stderr)
 
 
+def _frames_options(args) -> dict | None:
+    """``--frames`` as the episode function's option; a usage error (exit 2) without
+    ``--snapshots failures|all``, which it needs."""
+    if not getattr(args, "frames", False):
+        return None
+    if args.snapshots == "none":
+        print(f"consistnav-bt {args.command}: error: --frames needs --snapshots failures or "
+              f"--snapshots all (frames are recorded into the snapshots)", file=sys.stderr)
+        raise SystemExit(2)
+    return {"frames": True}
+
+
 def _run(args, tree: Path, out: Path, label: str | None = None) -> dict:
     overrides = dict(args.overrides)
+    options = _frames_options(args)
     _check_tree(tree, overrides)
     result = run_trial(tree, args.suite, out, seed=args.seed, episodes=args.episodes,
                        workers=args.workers, backend=args.backend, address=args.address,
                        resume=args.resume, snapshots=args.snapshots, overrides=overrides,
-                       progress=not args.no_progress, label=label)
+                       progress=not args.no_progress, label=label, options=options)
     return result.summary
 
 

@@ -15,7 +15,8 @@ worker process:
 3. run :func:`consistnav_bt.loop.run_episode` with three ``on_tick`` hooks: the
    :class:`~consistnav_bt.trials.evidence.EvidenceTracker` (the cause rules' inputs), the
    :class:`~consistnav_bt.trials.trace.TraceRecorder` (for ``render``) and, with
-   ``--snapshots``, the :class:`consistnav_bt.debug.recorder.SnapshotRecorder`;
+   ``--snapshots``, the :class:`consistnav_bt.debug.recorder.SnapshotRecorder` (at the frames
+   level when ``context.options["frames"]`` is set: ``trial --frames``);
 4. score the stop with :func:`consistnav_bt.sim.episodes.evaluate_stop` and return the
    record's fields; the trace goes to ``traces/<id>.json.gz`` and, with ``--snapshots
    failures``, a successful episode's snapshot is discarded.
@@ -124,7 +125,8 @@ def default_episode_fn(task: Any, context: Any) -> dict:
             recorder = SnapshotRecorder(
                 Path(context.snapshots_dir) / f"{task.episode_id}.snap.jsonl.gz", compiled,
                 meta={"episode": task.episode_id, "seed": task.seed, "scene": task.scene,
-                      "target": task.target}, post_tick=False)
+                      "target": task.target}, post_tick=False,
+                frames=bool((getattr(context, "options", None) or {}).get("frames")))
             recorder.attach()
         hook_seconds = [0.0]
 

@@ -1,0 +1,885 @@
+/* ConsistNav-BT snapshot viewer (docs/viewer.md).
+ *
+ * Plain JavaScript, no library, no build step: this file is inlined into every page that
+ * `consistnav-bt view` writes. The data model is two functions:
+ *
+ *   viewer.appendTick(record)   fold one tick record in (a snapshot tick line: tick, step,
+ *                               state, action, status, changed, removed, view); returns its index
+ *   viewer.renderTick(n)        show tick n: the tree's statuses, the state, the blackboard,
+ *                               the candidates, the map and the camera frame
+ *
+ * so a page built from a file and a live feed (which pushes the same records as they
+ * happen) share everything. Derived indexes (each key's changes, poses, markers, map deltas)
+ * are built in appendTick, so renderTick costs the same at any tick.
+ */
+(function () {
+  "use strict";
+
+  var STATUS_NAMES = { S: "SUCCESS", F: "FAILURE", R: "RUNNING", I: "INVALID", ".": "NOT_TICKED" };
+  var STATUS_MARKS = { S: "\u2713", F: "\u2715", R: "*", I: "-", ".": "" };
+  var KIND_SYMBOLS = {
+    sequence_with_memory: "{-}", sequence_without_memory: "[-]",
+    selector_with_memory: "{o}", selector_without_memory: "[o]",
+    parallel: "/_/", decorator: "-^-", behaviour: "-->"
+  };
+  var KNOWN_STATES = ["SEARCH", "SUSPECT", "APPROACH", "VERIFY", "FINAL_APPROACH", "SUCCESS", "FAILOVER"];
+  var MARKER_KINDS = [
+    ["state", "state change"], ["failover", "failover"], ["guard", "guard event"],
+    ["collision", "collision"], ["stop", "STOP"], ["when", "--when match"]
+  ];
+  var TIER_COLOURS = { low: "#8a94a6", medium: "#e39b2d", high: "#2e9d4f" };
+  var MAP_COLOURS = [[214, 218, 224], [255, 255, 255], [52, 58, 70]]; // unknown, free, occupied
+  var KEYFRAME_EVERY = 32;
+  var REMOVED = { removed: true };
+
+  // -- small helpers ------------------------------------------------------------------------
+  function el(tag, attrs, children) {
+    var e = document.createElement(tag);
+    if (attrs) {
+      for (var k in attrs) {
+        if (!Object.prototype.hasOwnProperty.call(attrs, k)) continue;
+        var v = attrs[k];
+        if (v === null || v === undefined || v === false) continue;
+        if (k === "text") e.textContent = v;
+        else if (k === "className") e.className = v;
+        else if (k.slice(0, 2) === "on") e.addEventListener(k.slice(2), v);
+        else e.setAttribute(k, v === true ? "" : String(v));
+      }
+    }
+    (children || []).forEach(function (c) {
+      if (c === null || c === undefined) return;
+      e.appendChild(typeof c === "string" ? document.createTextNode(c) : c);
+    });
+    return e;
+  }
+
+  function stateClass(state) {
+    if (state === null || state === undefined) return "state-none";
+    var s = String(state);
+    if (KNOWN_STATES.indexOf(s) >= 0) return "state-" + s;
+    return "state-other";
+  }
+
+  function json(v) {
+    try { return JSON.stringify(v); } catch (e) { return String(v); }
+  }
+
+  function isArraySummary(v) { return v && typeof v === "object" && !Array.isArray(v) && v.$type === "ndarray"; }
+  function isListSummary(v) { return v && typeof v === "object" && !Array.isArray(v) && v.$type === "list"; }
+
+  /** A summary on one line, as `replay` prints it. */
+  function formatValue(v) {
+    if (v === REMOVED) return "(removed)";
+    if (v === undefined) return "(unset)";
+    if (isArraySummary(v)) {
+      var t = (v.dtype || "?") + "[" + (v.shape || []).join(", ") + "]";
+      ["min", "max", "mean"].forEach(function (s) { if (s in v) t += " " + s + " " + v[s]; });
+      var notes = [];
+      if (v.sampled) notes.push("sampled");
+      if (v.nonfinite) notes.push(v.nonfinite + " non-finite");
+      return notes.length ? t + " (" + notes.join(", ") + ")" : t;
+    }
+    if (isListSummary(v)) {
+      return "list of " + v.len + ": [" + (v.head || []).map(json).join(", ") + ", ..., " +
+        (v.tail || []).map(json).join(", ") + "]";
+    }
+    if (v && typeof v === "object" && !Array.isArray(v)) {
+      var keys = Object.keys(v);
+      if (keys.length === 1 && keys[0] === "$type") return "<" + v.$type + ">";
+      if (v.snapshot && typeof v.snapshot === "object" && Array.isArray(v.snapshot.rows)) {
+        return "<" + v.$type + "> " + (v.snapshot.size !== undefined ? v.snapshot.size + " rows" : "") +
+          " (see Candidates)";
+      }
+    }
+    return json(v);
+  }
+
+  function clip(text, n) { return text.length > n ? text.slice(0, n - 3) + "..." : text; }
+
+  /** Index of the last entry of the sorted array `ticks` that is <= n, or -1. */
+  function lastAtOrBefore(ticks, n) {
+    var lo = 0, hi = ticks.length - 1, ans = -1;
+    while (lo <= hi) {
+      var mid = (lo + hi) >> 1;
+      if (ticks[mid] <= n) { ans = mid; lo = mid + 1; } else { hi = mid - 1; }
+    }
+    return ans;
+  }
+
+  function b64bytes(text) {
+    var bin = atob(text), out = new Uint8Array(bin.length);
+    for (var i = 0; i < bin.length; i++) out[i] = bin.charCodeAt(i);
+    return out;
+  }
+
+  /** A change list: the ticks at which something changed, and the values. */
+  function Track() { this.ticks = []; this.values = []; }
+  Track.prototype.push = function (tick, value) {
+    var n = this.ticks.length;
+    if (n && this.ticks[n - 1] === tick) { this.values[n - 1] = value; return; }
+    this.ticks.push(tick); this.values.push(value);
+  };
+  Track.prototype.at = function (n) {
+    var i = lastAtOrBefore(this.ticks, n);
+    return i < 0 ? undefined : this.values[i];
+  };
+  Track.prototype.indexAt = function (n) { return lastAtOrBefore(this.ticks, n); };
+
+  // -- the viewer -----------------------------------------------------------------------------
+  /**
+   * new Viewer(root, data): build the page's frame for `data` (the page data without ticks:
+   * header, title, file, warning, when); then appendTick each record, then renderTick.
+   */
+  function Viewer(root, data) {
+    this.root = root;
+    this.data = data;
+    this.header = data.header || {};
+    this.nodes = (this.header.tree && this.header.tree.nodes) || [];
+    this.recording = this.header.recording || { frames: false };
+    this.ticks = [];
+    this.current = -1;
+    this.lastRenderMs = 0;
+    this.tracks = Object.create(null);      // blackboard key -> Track of summaries
+    this.viewTracks = {                      // view part -> Track
+      frame: new Track(), frontiers: new Track(), candidates: new Track(), grid: new Track()
+    };
+    this.mapDeltas = [];                     // per tick: a view.map rectangle or null
+    this.mapKeys = Object.create(null);      // keyframe tick -> Uint8Array
+    this.mapBox = null;                      // [r0, c0, r1, c1] over every delta
+    this.poses = [];                         // per tick: [x, y, theta] or null
+    this.markers = [];                       // {tick, kind, label}
+    this.whenTicks = (data.when && data.when.ticks) || [];
+    this.hiddenKinds = Object.create(null);
+    this.runs = [];                          // [state, first, last]
+    this.bounds = null;                      // world [x0, y0, x1, y1]
+    this.ranCount = new Int32Array(this.nodes.length);
+    this.selected = null;
+    this.sort = { key: "pi", dir: -1 };
+    this._collided = false;
+    this._pose = null;
+    this._timelineDirty = true;
+    this._candKey = null;
+    this._bbRows = Object.create(null);
+    this._bbKeys = [];
+    this._build();
+  }
+
+  Viewer.prototype._build = function () {
+    var self = this, root = this.root;
+    root.textContent = "";
+    var meta = this.header.meta || {};
+    var metaText = Object.keys(meta).map(function (k) { return k + " " + formatValue(meta[k]); }).join("  \u00b7  ");
+    this.tickInput = el("input", { type: "number", id: "tick-input", min: 0, value: 0, "aria-label": "tick",
+      oninput: function () { var v = parseInt(self.tickInput.value, 10); if (!isNaN(v)) self.renderTick(v); } });
+    this.tickTotal = el("span", { id: "tick-total", text: "/ 0" });
+    this.stepOut = el("span", { id: "now-step", className: "mono" });
+    this.stateOut = el("span", { id: "now-state", className: "chip state-none" });
+    this.actionOut = el("span", { id: "now-action", className: "mono" });
+    this.ranOut = el("span", { id: "now-ran", className: "muted" });
+    root.appendChild(el("header", { className: "top" }, [
+      el("h1", { text: this.data.title || "snapshot" }),
+      el("div", { className: "meta muted", text: metaText + (this.data.file ? "  \u00b7  " + this.data.file : "") })
+    ]));
+    this.banner = el("div", { id: "banner", className: "banner", role: "alert", hidden: true });
+    if (this.data.warning) this.setBanner(this.data.warning);
+    root.appendChild(this.banner);
+
+    // the timeline
+    this.markerLayer = el("div", { id: "markers", className: "markers" });
+    this.band = el("div", { id: "band", className: "band", title: "executive state per tick" });
+    this.cursor = el("div", { id: "cursor", className: "cursor" });
+    this.scrub = el("input", { type: "range", id: "scrub", min: 0, max: 0, value: 0, step: 1, "aria-label": "tick",
+      oninput: function () { self.renderTick(parseInt(self.scrub.value, 10)); } });
+    var bandWrap = el("div", { className: "band-wrap", onclick: function (ev) {
+      if (ev.target.classList.contains("marker")) return;
+      var r = self.band.getBoundingClientRect();
+      var n = self.ticks.length;
+      if (!n) return;
+      self.renderTick(Math.min(n - 1, Math.max(0, Math.floor((ev.clientX - r.left) / r.width * n))));
+    } }, [this.markerLayer, this.band, this.cursor]);
+    var legend = el("div", { className: "legend" });
+    MARKER_KINDS.forEach(function (k) {
+      if (k[0] === "when" && !self.data.when) return;
+      var box = el("input", { type: "checkbox", checked: true, "data-kind": k[0], onchange: function () {
+        self.hiddenKinds[k[0]] = !box.checked; self._timelineDirty = true; self._drawTimeline();
+      } });
+      legend.appendChild(el("label", { className: "legend-item" }, [box, el("span", { className: "mk kind-" + k[0] }),
+        k[1] + (k[0] === "when" ? " " + self.data.when.expr : "")]));
+    });
+    var stateLegend = el("div", { className: "legend" });
+    KNOWN_STATES.forEach(function (s) {
+      stateLegend.appendChild(el("span", { className: "legend-item" }, [el("span", { className: "sw " + stateClass(s) }), s]));
+    });
+    root.appendChild(el("section", { className: "timeline", "aria-label": "timeline" }, [
+      el("div", { className: "now" }, [
+        el("label", {}, ["tick ", this.tickInput]), this.tickTotal,
+        el("span", {}, ["step ", this.stepOut]), el("span", {}, ["state ", this.stateOut]),
+        el("span", {}, ["action ", this.actionOut]), this.ranOut
+      ]),
+      bandWrap, this.scrub, legend, stateLegend,
+      el("div", { className: "keys muted", text: "keys: \u2190 \u2192 one tick \u00b7 shift+\u2190 \u2192 or PgUp/PgDn ten \u00b7 n / p next / previous marker \u00b7 Home / End first / last tick" })
+    ]));
+
+    // the tree and the panels
+    this.treeBox = el("ul", { id: "tree", className: "tree", role: "tree" });
+    this.rows = [];
+    this.items = [];
+    if (this.nodes.length) this.treeBox.appendChild(this._node(0, 0));
+    var treeTools = el("div", { className: "tools" }, [
+      el("button", { type: "button", text: "expand all", onclick: function () { self.foldAll(false); } }),
+      el("button", { type: "button", text: "collapse all", onclick: function () { self.foldAll(true); } }),
+      el("button", { type: "button", text: "fold what did not run", onclick: function () { self.foldNotTicked(); } })
+    ]);
+    this.details = el("div", { id: "details", className: "details" }, [el("p", { className: "muted", text: "Click a node to see its params and blackboard keys." })]);
+    var left = el("section", { className: "panel tree-panel", "aria-label": "tree" }, [
+      el("h2", { text: "Tree" }), treeTools, this.treeBox, el("h2", { text: "Node" }), this.details]);
+
+    this.canvas = el("canvas", { id: "map", width: 440, height: 440, "aria-label": "top-down map" });
+    this.mapNote = el("p", { id: "map-note", className: "muted" });
+    var mapLegend = el("div", { className: "legend small" }, [
+      el("span", { className: "legend-item" }, [el("span", { className: "dot", style: "background:" + TIER_COLOURS.low }), "low"]),
+      el("span", { className: "legend-item" }, [el("span", { className: "dot", style: "background:" + TIER_COLOURS.medium }), "medium"]),
+      el("span", { className: "legend-item" }, [el("span", { className: "dot", style: "background:" + TIER_COLOURS.high }), "high tier"]),
+      el("span", { className: "legend-item" }, [el("span", { className: "sq frontier" }), "frontier"]),
+      el("span", { className: "legend-item" }, [el("span", { className: "sq subgoal" }), "subgoal"]),
+      el("span", { className: "legend-item" }, [el("span", { className: "sq dock" }), "docking point"]),
+      el("span", { className: "legend-item" }, [el("span", { className: "sq path" }), "trajectory"])
+    ]);
+    this.frameImg = el("img", { id: "frame", alt: "camera frame", hidden: true });
+    this.boxLayer = el("div", { id: "boxes", className: "boxes" });
+    this.frameNote = el("p", { id: "frame-note", className: "muted" });
+    var cam = el("div", { className: "camera" }, [this.frameImg, this.boxLayer]);
+    var views = el("section", { className: "panel views" }, [
+      el("div", { className: "mapbox" }, [el("h2", { text: "Map" }), this.canvas, mapLegend, this.mapNote]),
+      el("div", { className: "cambox" }, [el("h2", { text: "Camera" }), cam, this.frameNote])
+    ]);
+    this.bbFilter = el("input", { type: "search", id: "bb-filter", placeholder: "filter keys", "aria-label": "filter keys",
+      oninput: function () { self._renderBlackboard(self.current, true); } });
+    this.bbBody = el("tbody", { id: "bb-body" });
+    var bb = el("section", { className: "panel", "aria-label": "blackboard" }, [
+      el("h2", {}, ["Blackboard ", el("span", { className: "muted small", text: "(highlighted: changed at this tick)" })]),
+      this.bbFilter,
+      el("table", { id: "blackboard", className: "kv" }, [
+        el("thead", {}, [el("tr", {}, [el("th", { text: "key" }), el("th", { text: "value" }), el("th", { text: "before" })])]),
+        this.bbBody])
+    ]);
+    this.candCaption = el("p", { id: "cand-caption", className: "muted" });
+    this.candTable = el("table", { id: "candidates", className: "grid" });
+    var cands = el("section", { className: "panel", "aria-label": "candidates" }, [
+      el("h2", { text: "Candidate memory" }), this.candCaption, el("div", { className: "scroll" }, [this.candTable])]);
+    root.appendChild(el("main", { className: "body" }, [left, el("div", { className: "right" }, [views, cands, bb])]));
+    this._keys();
+  };
+
+  Viewer.prototype._node = function (id, depth) {
+    var self = this, n = this.nodes[id];
+    var kids = n.children || [];
+    var tog = kids.length ? el("button", { type: "button", className: "tog", "aria-label": "fold", text: "\u25be",
+      onclick: function (ev) { ev.stopPropagation(); self.fold(id, !self.items[id].classList.contains("collapsed")); } }) : el("span", { className: "tog-space" });
+    var title = n.type + (n.source ? "  " + n.source[0] + ":" + n.source[1] + ":" + n.source[2] : "");
+    var row = el("div", { className: "row st-NOT_TICKED", id: "node-" + id, "data-id": id, "data-status": ".", title: title,
+      tabindex: -1, onclick: function () { self.select(id); } }, [
+      tog, el("span", { className: "kind mono", text: KIND_SYMBOLS[n.kind] || "-->" }), " ",
+      el("span", { className: "name", text: n.name }), " ",
+      el("span", { className: "type muted", text: n.type && n.type !== n.name ? n.type : "" }),
+      el("span", { className: "mark" })
+    ]);
+    var li = el("li", { className: "tn", role: "treeitem", "aria-expanded": kids.length ? "true" : null }, [row]);
+    this.rows[id] = row;
+    this.items[id] = li;
+    if (kids.length) {
+      var ul = el("ul", { role: "group" });
+      kids.forEach(function (c) { ul.appendChild(self._node(c, depth + 1)); });
+      li.appendChild(ul);
+    }
+    return li;
+  };
+
+  Viewer.prototype.fold = function (id, collapsed) {
+    var li = this.items[id];
+    if (!li || !(this.nodes[id].children || []).length) return;
+    li.classList.toggle("collapsed", collapsed);
+    li.setAttribute("aria-expanded", collapsed ? "false" : "true");
+  };
+  Viewer.prototype.foldAll = function (collapsed) {
+    for (var i = 0; i < this.nodes.length; i++) this.fold(i, collapsed && i !== 0);
+  };
+  Viewer.prototype.foldNotTicked = function () {
+    var t = this.ticks[this.current];
+    for (var i = 0; i < this.nodes.length; i++) this.fold(i, !!t && t.status.charAt(i) === ".");
+  };
+
+  Viewer.prototype.setBanner = function (text) {
+    this.banner.hidden = !text;
+    this.banner.textContent = text ? "Damaged or incomplete snapshot: " + text + ". The page shows the ticks it holds." : "";
+  };
+
+  // -- appendTick: fold one record into the indexes ----------------------------------------------
+  Viewer.prototype.appendTick = function (rec) {
+    var t = this.ticks.length;
+    this.ticks.push(rec);
+    var prev = t ? this.ticks[t - 1] : null;
+    var changed = rec.changed || {};
+    for (var key in changed) {
+      if (!Object.prototype.hasOwnProperty.call(changed, key)) continue;
+      (this.tracks[key] || (this.tracks[key] = new Track())).push(t, changed[key]);
+    }
+    (rec.removed || []).forEach(function (key) {
+      (this.tracks[key] || (this.tracks[key] = new Track())).push(t, REMOVED);
+    }, this);
+    var status = rec.status || "";
+    for (var i = 0; i < status.length && i < this.ranCount.length; i++) if (status.charCodeAt(i) !== 46) this.ranCount[i]++;
+    // the pose (for the trajectory)
+    if ("/obs/pose" in changed && Array.isArray(changed["/obs/pose"])) this._pose = changed["/obs/pose"];
+    this.poses.push(this._pose);
+    if (this._pose) this._grow(this._pose[0], this._pose[1]);
+    // the view
+    var view = rec.view || {};
+    if (view.frame) this.viewTracks.frame.push(t, { frame: view.frame, boxes: view.boxes || [], tick: t });
+    if (view.frontiers) { this.viewTracks.frontiers.push(t, view.frontiers); this._growRows(view.frontiers, 0, 1); }
+    if (view.candidates) { this.viewTracks.candidates.push(t, view.candidates); this._growRows(view.candidates.rows || [], 1, 2); }
+    if (view.grid) { this.viewTracks.grid.push(t, view.grid); this.mapKeys = Object.create(null); this.mapBox = null; }
+    this.mapDeltas.push(view.map || null);
+    if (view.map) this._growMap(view.map);
+    if (!view.candidates && changed["/memory/pcm"] && changed["/memory/pcm"].snapshot) {
+      var snap = changed["/memory/pcm"].snapshot, cols = snap.columns || [];
+      this._growRows(snap.rows || [], cols.indexOf("x"), cols.indexOf("y"));
+    }
+    // the state band and the markers
+    var runs = this.runs, last = runs[runs.length - 1];
+    if (last && last[0] === rec.state) last[2] = t; else runs.push([rec.state, t, t]);
+    if (prev && prev.state !== rec.state) {
+      this.markers.push({ tick: t, kind: rec.state === "FAILOVER" ? "failover" : "state",
+        label: prev.state + " \u2192 " + rec.state });
+    }
+    if (t > 0 && "/guard/events" in changed) {
+      var ev = lastItem(changed["/guard/events"]);
+      this.markers.push({ tick: t, kind: "guard", label: ev ? "guard " + (ev.guard || "") + " " + (ev.event || "") : "guard event" });
+    }
+    if ("/obs/collided" in changed) this._collided = changed["/obs/collided"] === true;
+    if (this._collided) this.markers.push({ tick: t, kind: "collision", label: "collision (the last FORWARD did not move)" });
+    if (rec.action === "STOP") this.markers.push({ tick: t, kind: "stop", label: "STOP" });
+    if (this.whenTicks.indexOf(t) >= 0) this.markers.push({ tick: t, kind: "when", label: "--when " + this.data.when.expr });
+    this._timelineDirty = true;
+    return t;
+  };
+
+  function lastItem(summary) {
+    if (Array.isArray(summary)) return summary.length ? summary[summary.length - 1] : null;
+    if (isListSummary(summary)) { var tail = summary.tail || []; return tail.length ? tail[tail.length - 1] : null; }
+    return null;
+  }
+
+  Viewer.prototype._grow = function (x, y) {
+    if (typeof x !== "number" || typeof y !== "number" || !isFinite(x) || !isFinite(y)) return;
+    var b = this.bounds;
+    if (!b) this.bounds = [x, y, x, y];
+    else { if (x < b[0]) b[0] = x; if (y < b[1]) b[1] = y; if (x > b[2]) b[2] = x; if (y > b[3]) b[3] = y; }
+  };
+  Viewer.prototype._growRows = function (rows, ix, iy) {
+    if (ix < 0 || iy < 0) return;
+    for (var i = 0; i < rows.length; i++) this._grow(rows[i][ix], rows[i][iy]);
+  };
+  Viewer.prototype._growMap = function (d) {
+    var b = this.mapBox, r1 = d[0] + d[2], c1 = d[1] + d[3];
+    if (!b) this.mapBox = [d[0], d[1], r1, c1];
+    else { b[0] = Math.min(b[0], d[0]); b[1] = Math.min(b[1], d[1]); b[2] = Math.max(b[2], r1); b[3] = Math.max(b[3], c1); }
+    var g = this.viewTracks.grid.at(this.ticks.length - 1);
+    if (g) {
+      this._grow(g.origin[0] + d[1] * g.cell, g.origin[1] + d[0] * g.cell);
+      this._grow(g.origin[0] + c1 * g.cell, g.origin[1] + r1 * g.cell);
+    }
+  };
+
+  // -- lookups ----------------------------------------------------------------------------------
+  /** The summary of `key` after tick n (undefined if never written, REMOVED if removed). */
+  Viewer.prototype.valueAt = function (key, n) {
+    var tr = this.tracks[key];
+    return tr ? tr.at(n) : undefined;
+  };
+  /** The blackboard after tick n: {key: summary}. */
+  Viewer.prototype.blackboardAt = function (n) {
+    var out = {};
+    for (var key in this.tracks) {
+      var v = this.tracks[key].at(n);
+      if (v !== undefined && v !== REMOVED) out[key] = v;
+    }
+    return out;
+  };
+  /** The map cells after tick n (Uint8Array, grid.shape row-major), or null. */
+  Viewer.prototype.mapAt = function (n) {
+    var gi = this.viewTracks.grid.indexAt(n);
+    if (gi < 0) return null;
+    var g = this.viewTracks.grid.values[gi], start = this.viewTracks.grid.ticks[gi];
+    var size = g.shape[0] * g.shape[1], K = KEYFRAME_EVERY;
+    // keyframe q holds the cells after tick start + q*K; start from the last one made
+    var j = Math.floor((n - start) / K), q = j;
+    while (q >= 0 && !this.mapKeys[start + q * K]) q--;
+    var cells, from;
+    if (q >= 0) { cells = this.mapKeys[start + q * K].slice(); from = start + q * K + 1; }
+    else { cells = new Uint8Array(size); from = start; }
+    for (q = q + 1; q <= j; q++) {
+      var kt = start + q * K;
+      for (var t = from; t <= kt; t++) this._applyMap(cells, g, this.mapDeltas[t]);
+      this.mapKeys[kt] = cells.slice();
+      from = kt + 1;
+    }
+    for (var t2 = from; t2 <= n; t2++) this._applyMap(cells, g, this.mapDeltas[t2]);
+    return cells;
+  };
+  Viewer.prototype._applyMap = function (cells, g, d) {
+    if (!d) return;
+    var r0 = d[0], c0 = d[1], h = d[2], w = d[3], bytes = b64bytes(d[4]), W = g.shape[1];
+    for (var r = 0; r < h; r++) {
+      var rowBase = (r0 + r) * W + c0, k = r * w;
+      for (var c = 0; c < w; c++, k++) cells[rowBase + c] = (bytes[k >> 2] >> ((k & 3) << 1)) & 3;
+    }
+  };
+
+  // -- renderTick -----------------------------------------------------------------------------------
+  Viewer.prototype.renderTick = function (n) {
+    var t0 = performance.now();
+    var count = this.ticks.length;
+    if (this._timelineDirty) this._drawTimeline();
+    if (!count) { this.current = -1; this._renderEmpty(); return; }
+    n = Math.max(0, Math.min(count - 1, n | 0));
+    this.current = n;
+    var rec = this.ticks[n];
+    this._renderNow(rec, n);
+    this._renderTree(rec);
+    this._renderBlackboard(n, false);
+    this._renderCandidates(n);
+    this._renderMap(n);
+    this._renderFrame(n);
+    if (this.selected !== null) this._renderDetails();
+    this.lastRenderMs = performance.now() - t0;
+    return n;
+  };
+
+  Viewer.prototype._renderEmpty = function () {
+    this.tickTotal.textContent = "/ no ticks";
+    this.stateOut.textContent = "-";
+    this.mapNote.textContent = "No ticks: nothing to draw.";
+    this.frameNote.textContent = "No ticks.";
+  };
+
+  Viewer.prototype._renderNow = function (rec, n) {
+    var count = this.ticks.length;
+    if (String(this.tickInput.value) !== String(n)) this.tickInput.value = n;
+    this.tickInput.max = count - 1;
+    this.scrub.max = count - 1;
+    this.scrub.value = n;
+    this.tickTotal.textContent = "/ " + (count - 1);
+    this.stepOut.textContent = rec.step === undefined ? "-" : String(rec.step);
+    this.stateOut.textContent = rec.state === null || rec.state === undefined ? "none" : String(rec.state);
+    this.stateOut.className = "chip " + stateClass(rec.state);
+    this.stateOut.setAttribute("data-state", String(rec.state));
+    this.actionOut.textContent = rec.action === null || rec.action === undefined ? "none" : String(rec.action);
+    var ran = 0, s = rec.status || "";
+    for (var i = 0; i < s.length; i++) if (s.charCodeAt(i) !== 46) ran++;
+    this.ranOut.textContent = ran + " of " + this.nodes.length + " nodes ran";
+    this.cursor.style.left = ((n + 0.5) / count * 100) + "%";
+    var ms = this.markerLayer.children;
+    for (var j = 0; j < ms.length; j++) ms[j].classList.toggle("at", +ms[j].getAttribute("data-tick") === n);
+  };
+
+  Viewer.prototype._renderTree = function (rec) {
+    var s = rec.status || "";
+    for (var i = 0; i < this.rows.length; i++) {
+      var code = s.charAt(i) || ".";
+      var row = this.rows[i];
+      var old = row.getAttribute("data-status");
+      if (old === code) continue;
+      row.setAttribute("data-status", code);
+      row.classList.remove("st-" + (STATUS_NAMES[old] || "INVALID"));
+      row.classList.add("st-" + (STATUS_NAMES[code] || "INVALID"));
+      row.classList.toggle("ticked", code !== ".");
+      row.lastChild.textContent = STATUS_MARKS[code] || "";
+      this.items[i].classList.toggle("ticked", code !== ".");
+    }
+  };
+
+  Viewer.prototype._renderBlackboard = function (n, force) {
+    var self = this, rec = this.ticks[n];
+    if (!rec) return;
+    var filter = (this.bbFilter.value || "").trim().toLowerCase();
+    var keys = Object.keys(this.tracks).sort();
+    var changed = rec.changed || {}, removed = rec.removed || [];
+    var body = this.bbBody;
+    keys.forEach(function (key) {
+      var v = self.tracks[key].at(n);
+      var row = self._bbRows[key];
+      var visible = (v !== undefined && (v !== REMOVED || removed.indexOf(key) >= 0)) && (!filter || key.toLowerCase().indexOf(filter) >= 0);
+      if (!row) {
+        if (!visible) return;
+        row = self._bbRows[key] = { tr: el("tr", { "data-key": key }), value: undefined, prev: undefined };
+        row.k = el("td", { className: "mono key", text: key });
+        row.v = el("td", { className: "mono val" });
+        row.p = el("td", { className: "mono was muted" });
+        row.tr.appendChild(row.k); row.tr.appendChild(row.v); row.tr.appendChild(row.p);
+        var at = lastAtOrBefore(self._bbKeys, key) + 1;  // keep the rows in key order
+        var next = at < self._bbKeys.length ? self._bbRows[self._bbKeys[at]].tr : null;
+        self._bbKeys.splice(at, 0, key);
+        body.insertBefore(row.tr, next);
+      }
+      row.tr.hidden = !visible;
+      if (!visible) return;
+      var isChanged = n > 0 && (Object.prototype.hasOwnProperty.call(changed, key) || removed.indexOf(key) >= 0);
+      row.tr.classList.toggle("changed", isChanged);
+      if (row.value !== v || force) {
+        row.value = v;
+        var text = formatValue(v);
+        row.v.textContent = clip(text, 240);
+        row.v.title = text.length > 240 ? clip(text, 4000) : "";
+      }
+      var before = isChanged ? self.tracks[key].at(n - 1) : undefined;
+      var beforeText = isChanged ? (before === undefined ? "(new)" : clip(formatValue(before), 120)) : "";
+      if (row.prev !== beforeText) { row.prev = beforeText; row.p.textContent = beforeText; }
+    });
+  };
+
+  /** The candidate table at tick n: {table, full, tick} or null. */
+  Viewer.prototype.candidatesAt = function (n) {
+    var vt = this.viewTracks.candidates, i = vt.indexAt(n);
+    if (i >= 0) return { table: vt.values[i], full: true, tick: vt.ticks[i] };
+    var tr = this.tracks["/memory/pcm"], j = tr ? tr.indexAt(n) : -1, pcm = j >= 0 ? tr.values[j] : undefined;
+    if (pcm && pcm.snapshot && Array.isArray(pcm.snapshot.rows)) return { table: pcm.snapshot, full: false, tick: tr.ticks[j] };
+    return null;
+  };
+
+  Viewer.prototype._renderCandidates = function (n) {
+    var self = this, got = this.candidatesAt(n);
+    var active = this.valueAt("/exec/active", n);
+    var key = got ? got.tick + ":" + (got.full ? 1 : 0) + ":" + this.sort.key + ":" + this.sort.dir : "none";
+    if (key === this._candKey) { this._markActive(active); return; }
+    this._candKey = key;
+    var table = this.candTable;
+    table.textContent = "";
+    if (!got) { this.candCaption.textContent = "No candidate memory (/memory/pcm) at this tick."; return; }
+    var cols = got.table.columns || [], rows = (got.table.rows || []).slice();
+    var size = got.table.size !== undefined ? got.table.size : rows.length;
+    this.candCaption.textContent = got.full ? size + " candidates (every one; click a column to sort)"
+      : "top " + rows.length + " of " + size + " candidates by priority (recorded without --frames: only the top rows are stored)";
+    var si = cols.indexOf(this.sort.key);
+    if (si < 0) { si = cols.indexOf("pi"); }
+    if (si >= 0) {
+      var dir = this.sort.dir;
+      rows.sort(function (a, b) {
+        var x = a[si], y = b[si];
+        if (x === y) return a[0] - b[0];
+        if (x === null || x === undefined) return 1;
+        if (y === null || y === undefined) return -1;
+        return (x < y ? -1 : 1) * dir;
+      });
+    }
+    var head = el("tr");
+    cols.forEach(function (c) {
+      var mark = c === cols[si] ? (self.sort.dir > 0 ? " \u25b2" : " \u25bc") : "";
+      head.appendChild(el("th", { text: c + mark, "data-col": c, tabindex: 0, role: "columnheader",
+        onclick: function () { self.sortCandidates(c); },
+        onkeydown: function (ev) { if (ev.key === "Enter") self.sortCandidates(c); } }));
+    });
+    table.appendChild(el("thead", {}, [head]));
+    var body = el("tbody");
+    var ti = cols.indexOf("tier");
+    rows.forEach(function (r) {
+      var tr = el("tr", { "data-id": r[0] });
+      for (var c = 0; c < cols.length; c++) {
+        var v = r[c];
+        tr.appendChild(el("td", { text: v === null || v === undefined ? "-" : String(v), className: c === ti ? "tier tier-" + v : null }));
+      }
+      body.appendChild(tr);
+    });
+    table.appendChild(body);
+    this._markActive(active);
+  };
+
+  Viewer.prototype._markActive = function (active) {
+    var trs = this.candTable.querySelectorAll("tbody tr");
+    for (var i = 0; i < trs.length; i++) trs[i].classList.toggle("active", +trs[i].getAttribute("data-id") === active);
+  };
+
+  /** Sort the candidate table by column `col` (again: reverse). */
+  Viewer.prototype.sortCandidates = function (col) {
+    if (this.sort.key === col) this.sort.dir = -this.sort.dir; else { this.sort.key = col; this.sort.dir = col === "id" ? 1 : -1; }
+    this._candKey = null;
+    this._renderCandidates(this.current);
+  };
+
+  Viewer.prototype._frontiersAt = function (n) {
+    var vt = this.viewTracks.frontiers, i = vt.indexAt(n);
+    if (i >= 0) return { rows: vt.values[i], full: true };
+    var v = this.valueAt("/map/frontiers", n), items = null, total = 0;
+    if (Array.isArray(v)) { items = v; total = v.length; }
+    else if (isListSummary(v)) { items = (v.head || []).concat(v.tail || []); total = v.len; }
+    if (!items) return { rows: [], full: true };
+    var rows = [];
+    items.forEach(function (f) {
+      var wp = f && f.waypoint;
+      if (Array.isArray(wp)) rows.push([wp[0], wp[1], f.size, f.value, f.distance]);
+      else if (Array.isArray(f) && f.length >= 2) rows.push([f[0], f[1]]);
+    });
+    return { rows: rows, full: rows.length >= total, total: total };
+  };
+
+  Viewer.prototype._renderMap = function (n) {
+    var cv = this.canvas, ctx = cv.getContext("2d"), W = cv.width, H = cv.height;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    var bg = MAP_COLOURS[0];
+    ctx.fillStyle = "rgb(" + bg.join(",") + ")";
+    ctx.fillRect(0, 0, W, H);
+    var b = this.bounds;
+    if (!b) { this.mapNote.textContent = "Nothing to place on a map (no pose recorded)."; return; }
+    var pad = 1.0, x0 = b[0] - pad, y0 = b[1] - pad, x1 = b[2] + pad, y1 = b[3] + pad;
+    var s = Math.min(W / (x1 - x0), H / (y1 - y0));
+    var ox = (W - s * (x1 - x0)) / 2, oy = (H - s * (y1 - y0)) / 2;
+    function px(x) { return ox + (x - x0) * s; }
+    function py(y) { return H - (oy + (y - y0) * s); }
+    var notes = [];
+    // the occupancy map
+    var gi = this.viewTracks.grid.indexAt(n);
+    if (gi >= 0 && this.mapBox) {
+      var g = this.viewTracks.grid.values[gi], cells = this.mapAt(n), mb = this.mapBox;
+      var bw = mb[3] - mb[1], bh = mb[2] - mb[0];
+      if (!this._mapCanvas) this._mapCanvas = document.createElement("canvas");
+      var mc = this._mapCanvas;
+      if (mc.width !== bw || mc.height !== bh) { mc.width = bw; mc.height = bh; }
+      var mctx = mc.getContext("2d"), img = mctx.createImageData(bw, bh), px4 = img.data, Wg = g.shape[1];
+      for (var r = 0; r < bh; r++) {
+        // image row 0 is the top: the highest map row (y grows up)
+        var src = (mb[0] + (bh - 1 - r)) * Wg + mb[1], dst = r * bw * 4;
+        for (var c = 0; c < bw; c++, dst += 4) {
+          var col = MAP_COLOURS[cells[src + c]] || MAP_COLOURS[0];
+          px4[dst] = col[0]; px4[dst + 1] = col[1]; px4[dst + 2] = col[2]; px4[dst + 3] = 255;
+        }
+      }
+      mctx.putImageData(img, 0, 0);
+      ctx.imageSmoothingEnabled = false;
+      var wx0 = g.origin[0] + mb[1] * g.cell, wy1 = g.origin[1] + mb[2] * g.cell;
+      ctx.drawImage(mc, px(wx0), py(wy1), bw * g.cell * s, bh * g.cell * s);
+    } else if (this.recording.frames) {
+      notes.push("no occupancy map on the blackboard (this stack publishes none)");
+    } else {
+      notes.push("the occupancy map was not recorded (record with --frames)");
+    }
+    // the trajectory up to the tick
+    ctx.strokeStyle = "#2f6fdf"; ctx.lineWidth = 2; ctx.beginPath();
+    var started = false;
+    for (var t = 0; t <= n; t++) {
+      var p = this.poses[t];
+      if (!p) continue;
+      if (!started) { ctx.moveTo(px(p[0]), py(p[1])); started = true; } else ctx.lineTo(px(p[0]), py(p[1]));
+    }
+    ctx.stroke();
+    // frontiers
+    var fr = this._frontiersAt(n);
+    ctx.fillStyle = "#8e44ad";
+    fr.rows.forEach(function (f) { if (typeof f[0] === "number") ctx.fillRect(px(f[0]) - 3, py(f[1]) - 3, 6, 6); });
+    if (!fr.full) notes.push(fr.rows.length + " of " + fr.total + " frontiers shown (record with --frames for all)");
+    // candidates
+    var got = this.candidatesAt(n), active = this.valueAt("/exec/active", n), dock = null;
+    if (got) {
+      var cols = got.table.columns || [], ix = cols.indexOf("x"), iy = cols.indexOf("y"), it = cols.indexOf("tier"),
+        iff = cols.indexOf("f"), idx = cols.indexOf("dock_x"), idy = cols.indexOf("dock_y");
+      (got.table.rows || []).forEach(function (row) {
+        var x = row[ix], y = row[iy];
+        if (typeof x !== "number" || typeof y !== "number") return;
+        var cx = px(x), cy = py(y);
+        ctx.beginPath(); ctx.arc(cx, cy, 4.5, 0, 2 * Math.PI);
+        ctx.fillStyle = TIER_COLOURS[row[it]] || TIER_COLOURS.low; ctx.fill();
+        if (iff >= 0 && row[iff] > 0) {
+          ctx.strokeStyle = "#b3261e"; ctx.lineWidth = 1.5; ctx.beginPath();
+          ctx.moveTo(cx - 4, cy - 4); ctx.lineTo(cx + 4, cy + 4); ctx.moveTo(cx + 4, cy - 4); ctx.lineTo(cx - 4, cy + 4); ctx.stroke();
+        }
+        if (row[0] === active) {
+          ctx.strokeStyle = "#111"; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(cx, cy, 8, 0, 2 * Math.PI); ctx.stroke();
+          if (idx >= 0 && typeof row[idx] === "number") dock = [row[idx], row[idy]];
+        }
+      });
+      if (!got.full) notes.push("only the top candidates were recorded (record with --frames for all)");
+    }
+    // subgoal and docking point
+    var sub = this.valueAt("/plan/subgoal", n), kind = this.valueAt("/plan/subgoal_kind", n);
+    if (!dock && kind === "dock" && Array.isArray(sub)) dock = sub;
+    if (dock) {
+      ctx.strokeStyle = "#0b7285"; ctx.lineWidth = 2;
+      ctx.strokeRect(px(dock[0]) - 5, py(dock[1]) - 5, 10, 10);
+    }
+    if (Array.isArray(sub) && typeof sub[0] === "number") {
+      var sx = px(sub[0]), sy = py(sub[1]);
+      ctx.strokeStyle = "#d6336c"; ctx.lineWidth = 2; ctx.beginPath();
+      ctx.moveTo(sx - 7, sy); ctx.lineTo(sx + 7, sy); ctx.moveTo(sx, sy - 7); ctx.lineTo(sx, sy + 7); ctx.stroke();
+    }
+    // the agent
+    var pose = this.poses[n];
+    if (pose) {
+      var ax = px(pose[0]), ay = py(pose[1]), th = pose[2] || 0;
+      ctx.save(); ctx.translate(ax, ay); ctx.rotate(-th);
+      ctx.fillStyle = "#2f6fdf"; ctx.strokeStyle = "#fff"; ctx.lineWidth = 1.5;
+      ctx.beginPath(); ctx.moveTo(10, 0); ctx.lineTo(-6, 6); ctx.lineTo(-3, 0); ctx.lineTo(-6, -6); ctx.closePath();
+      ctx.fill(); ctx.stroke(); ctx.restore();
+    }
+    this.mapNote.textContent = (typeof kind === "string" && kind !== "none" ? "subgoal: " + kind + ". " : "") + notes.join("; ");
+  };
+
+  Viewer.prototype._renderFrame = function (n) {
+    if (!this.recording.frames) {
+      this.frameImg.hidden = true; this.boxLayer.textContent = "";
+      this.frameNote.textContent = "Camera frames were not recorded in this snapshot (record them with `consistnav-bt trial ... --snapshots all --frames`).";
+      return;
+    }
+    var vt = this.viewTracks.frame, i = vt.indexAt(n);
+    if (i < 0) { this.frameImg.hidden = true; this.boxLayer.textContent = ""; this.frameNote.textContent = "No camera frame up to this tick."; return; }
+    var f = vt.values[i];
+    if (this._frameShown !== f) {
+      this._frameShown = f;
+      this.frameImg.src = "data:image/jpeg;base64," + f.frame;
+      this.frameImg.hidden = false;
+      var layer = this.boxLayer, img = this.frameImg;
+      layer.textContent = "";
+      var place = function () {  // boxes are in frame pixels: placed in percent of the image
+        var ww = img.naturalWidth || 160, hh = img.naturalHeight || 120;
+        layer.textContent = "";
+        f.boxes.forEach(function (bx) {
+          layer.appendChild(el("div", { className: "box", title: bx[4] + " " + bx[5],
+            style: "left:" + (bx[0] / ww * 100) + "%;top:" + (bx[1] / hh * 100) + "%;width:" + ((bx[2] - bx[0]) / ww * 100) +
+              "%;height:" + ((bx[3] - bx[1]) / hh * 100) + "%" }, [el("span", { text: bx[4] + " " + (bx[5] === null ? "" : bx[5]) })]));
+        });
+      };
+      if (img.complete && img.naturalHeight) place(); else img.onload = place;
+    }
+    var at = vt.ticks[i];
+    this.frameNote.textContent = (at === n ? "frame of this tick" : "frame of tick " + at) + ", " + f.boxes.length + " detection" + (f.boxes.length === 1 ? "" : "s");
+  };
+
+  // -- node details -------------------------------------------------------------------------------
+  Viewer.prototype.select = function (id) {
+    if (this.selected !== null && this.rows[this.selected]) this.rows[this.selected].classList.remove("selected");
+    this.selected = id;
+    this.rows[id].classList.add("selected");
+    this._renderDetails();
+  };
+
+  Viewer.prototype._renderDetails = function () {
+    var self = this, id = this.selected, n = this.nodes[id], box = this.details;
+    if (!n) return;
+    var rec = this.ticks[this.current];
+    var code = rec ? (rec.status || "").charAt(id) || "." : ".";
+    box.textContent = "";
+    box.appendChild(el("h3", {}, [el("span", { className: "kind mono", text: (KIND_SYMBOLS[n.kind] || "") + " " }), n.name]));
+    var dl = el("dl");
+    function item(k, v) { dl.appendChild(el("dt", { text: k })); dl.appendChild(el("dd", {}, [v])); }
+    item("type", n.type || "-");
+    item("class", n.class || "-");
+    item("status at this tick", el("span", { className: "chip st-" + STATUS_NAMES[code], text: STATUS_NAMES[code] }));
+    item("ran", this.ranCount[id] + " of " + this.ticks.length + " ticks");
+    item("source", n.source ? n.source[0] + ":" + n.source[1] + ":" + n.source[2] : "(built in Python)");
+    box.appendChild(dl);
+    var version = this.header.version || 1;
+    if (n.params && Object.keys(n.params).length) {
+      var pt = el("table", { className: "kv" });
+      Object.keys(n.params).forEach(function (k) { pt.appendChild(el("tr", {}, [el("td", { className: "mono", text: k }), el("td", { className: "mono", text: formatValue(n.params[k]) })])); });
+      box.appendChild(el("h4", { text: "params" })); box.appendChild(pt);
+    } else if (version < 2) {
+      box.appendChild(el("p", { className: "muted", text: "Params and keys are not stored in a version 1 snapshot." }));
+    }
+    [["reads", n.reads], ["writes", n.writes]].forEach(function (pair) {
+      if (!pair[1] || !pair[1].length) return;
+      var ul = el("ul", { className: "keys-list" });
+      pair[1].forEach(function (k) {
+        ul.appendChild(el("li", {}, [el("a", { href: "#", className: "mono", text: k, onclick: function (ev) { ev.preventDefault(); self.showKey(k); } }),
+          el("span", { className: "muted", text: " = " + clip(formatValue(self.valueAt(k, self.current)), 80) })]));
+      });
+      box.appendChild(el("h4", { text: pair[0] })); box.appendChild(ul);
+    });
+    var src = n.source && this.header.sources && this.header.sources[n.source[0]];
+    if (src) {
+      var lines = src.split("\n"), L = n.source[1], pre = el("pre", { className: "src" });
+      for (var i = Math.max(1, L - 3); i <= Math.min(lines.length, L + 3); i++) {
+        pre.appendChild(el("span", { className: i === L ? "hl" : null, text: String(i).padStart(4) + "  " + lines[i - 1] + "\n" }));
+      }
+      box.appendChild(el("h4", { text: "in " + n.source[0] })); box.appendChild(pre);
+    }
+  };
+
+  /** Scroll the blackboard to `key` and flash its row. */
+  Viewer.prototype.showKey = function (key) {
+    this.bbFilter.value = "";
+    this._renderBlackboard(this.current, true);
+    var row = this._bbRows[key];
+    if (!row) return;
+    row.tr.scrollIntoView({ block: "center" });
+    row.tr.classList.add("flash");
+    setTimeout(function () { row.tr.classList.remove("flash"); }, 1200);
+  };
+
+  // -- the timeline ---------------------------------------------------------------------------------
+  Viewer.prototype._drawTimeline = function () {
+    var self = this, n = this.ticks.length;
+    this._timelineDirty = false;
+    this.band.textContent = "";
+    this.markerLayer.textContent = "";
+    if (!n) return;
+    this.runs.forEach(function (r) {
+      self.band.appendChild(el("div", { className: "seg " + stateClass(r[0]), "data-state": String(r[0]), "data-from": r[1], "data-to": r[2],
+        title: r[0] + ": ticks " + r[1] + "-" + r[2], style: "left:" + (r[1] / n * 100) + "%;width:" + ((r[2] - r[1] + 1) / n * 100) + "%" }));
+    });
+    this.visibleMarkers().forEach(function (m) {
+      self.markerLayer.appendChild(el("button", { type: "button", className: "marker kind-" + m.kind + (m.tick === self.current ? " at" : ""),
+        "data-tick": m.tick, "data-kind": m.kind, title: "tick " + m.tick + ": " + m.label, "aria-label": "tick " + m.tick + ": " + m.label,
+        style: "left:" + ((m.tick + 0.5) / n * 100) + "%",
+        onclick: function (ev) { ev.stopPropagation(); self.renderTick(m.tick); } }));
+    });
+  };
+
+  /** The markers whose kind is shown, by tick. */
+  Viewer.prototype.visibleMarkers = function () {
+    var hidden = this.hiddenKinds;
+    return this.markers.filter(function (m) { return !hidden[m.kind]; }).sort(function (a, b) { return a.tick - b.tick; });
+  };
+
+  /** Go to the next (dir 1) or previous (dir -1) marker's tick. */
+  Viewer.prototype.jumpMarker = function (dir) {
+    var ms = this.visibleMarkers(), cur = this.current, target = null;
+    for (var i = 0; i < ms.length; i++) {
+      var t = ms[dir > 0 ? i : ms.length - 1 - i].tick;
+      if (dir > 0 ? t > cur : t < cur) { target = t; break; }
+    }
+    if (target !== null) this.renderTick(target);
+    return target;
+  };
+
+  Viewer.prototype._keys = function () {
+    var self = this;
+    document.addEventListener("keydown", function (ev) {
+      var tgt = ev.target, tag = tgt && tgt.tagName;
+      if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+      if (tag === "TEXTAREA" || (tag === "INPUT" && tgt.type !== "range" && tgt.type !== "checkbox")) return;
+      var n = self.ticks.length, cur = self.current, step = ev.shiftKey ? 10 : 1, handled = true;
+      switch (ev.key) {
+        case "ArrowRight": self.renderTick(cur + step); break;
+        case "ArrowLeft": self.renderTick(cur - step); break;
+        case "PageDown": self.renderTick(cur + 10); break;
+        case "PageUp": self.renderTick(cur - 10); break;
+        case "Home": self.renderTick(0); break;
+        case "End": self.renderTick(n - 1); break;
+        case "n": case "N": self.jumpMarker(1); break;
+        case "p": case "P": self.jumpMarker(-1); break;
+        default: handled = false;
+      }
+      if (handled) ev.preventDefault();
+    });
+  };
+
+  /** Build the page from the page data: a viewer, every tick appended, the first one shown. */
+  function boot(root, data) {
+    var viewer = new Viewer(root, data);
+    (data.ticks || []).forEach(function (t) { viewer.appendTick(t); });
+    viewer.renderTick(0);
+    window.viewer = viewer;
+    document.body.setAttribute("data-ready", "1");
+    return viewer;
+  }
+
+  window.ConsistNavViewer = { Viewer: Viewer, boot: boot, formatValue: formatValue, STATUS_NAMES: STATUS_NAMES };
+})();
