@@ -3,7 +3,11 @@
 Run::
 
     .venv/bin/python -m benchmarks.bench_snapshots [--ticks 2000] [--block 50] [--steps 300]
-        [--pairs 5] [--episode-steps 150] [--only synthetic|harness|episode]
+        [--pairs 5] [--episode-steps 150] [--only synthetic|harness|episode] [--frames]
+
+``--frames`` records the harness and episode arms at the frames level (format version 2's
+``view``: camera frames, map deltas, every frontier and candidate,
+:mod:`consistnav_bt.debug.frames`) and adds what each part of ``view`` weighs per tick.
 
 Three configurations:
 
@@ -332,7 +336,7 @@ def crowded_script(seed: int = 0, n: int = N_CANDIDATES):
     return script(n, seed)
 
 
-def _episode(run, tree_path: str | os.PathLike, path: Path | None) -> dict:
+def _episode(run, tree_path: str | os.PathLike, path: Path | None, frames: bool = False) -> dict:
     """One episode of a fresh compile of ``tree_path`` driven by ``run(compiled, on_tick)``.
 
     With ``path`` the episode is recorded there through ``on_tick``; the recorder's own time
@@ -347,7 +351,8 @@ def _episode(run, tree_path: str | os.PathLike, path: Path | None) -> dict:
     rec = None
     on_tick = None
     if path is not None:
-        rec = SnapshotRecorder(path, compiled, meta={"benchmark": "bench_snapshots"}, post_tick=False)
+        rec = SnapshotRecorder(path, compiled, meta={"benchmark": "bench_snapshots"}, post_tick=False,
+                               frames=frames)
         rec.attach()
 
         def on_tick(step: int, store: dict) -> None:
@@ -368,7 +373,29 @@ def _episode(run, tree_path: str | os.PathLike, path: Path | None) -> dict:
     return out
 
 
-def _paired(run, tree_path, pairs: int, path: str | os.PathLike | None) -> dict:
+def view_bytes(path: str | os.PathLike) -> dict:
+    """Mean bytes per tick (uncompressed JSON) of each part of the ticks' ``view``, and of
+    the rest of the tick lines."""
+    import json
+
+    from consistnav_bt.debug.reader import read_snapshot
+
+    snap = read_snapshot(path)
+    parts: dict[str, int] = {}
+    rest = 0
+    for tick in snap.ticks:
+        line = tick.to_line()
+        view = line.pop("view", None) or {}
+        rest += len(json.dumps(line, separators=(",", ":")))
+        for key, value in view.items():
+            parts[key] = parts.get(key, 0) + len(json.dumps(value, separators=(",", ":")))
+    n = max(1, len(snap.ticks))
+    out = {k: v / n for k, v in sorted(parts.items())}
+    out["(rest of the line)"] = rest / n
+    return out
+
+
+def _paired(run, tree_path, pairs: int, path: str | os.PathLike | None, frames: bool = False) -> dict:
     """``pairs`` bare and recorded episodes, alternating which goes first; the figures.
 
     Both episodes of a pair are the same run (same script or seed, same actions: checked).
@@ -383,7 +410,7 @@ def _paired(run, tree_path, pairs: int, path: str | os.PathLike | None) -> dict:
         order = (False, True) if k % 2 == 0 else (True, False)
         got = {}
         for recorded in order:
-            got[recorded] = _episode(run, tree_path, target if recorded else None)
+            got[recorded] = _episode(run, tree_path, target if recorded else None, frames)
         b, r = got[False], got[True]
         if b["actions"] != r["actions"]:
             raise RuntimeError("the recorded episode took other actions than the bare one")
@@ -392,8 +419,11 @@ def _paired(run, tree_path, pairs: int, path: str | os.PathLike | None) -> dict:
         bare_ms.append(1000 * b["tick_s"] / b["steps"])
         rec_ms.append(1000 * (r["tick_s"] + r["record_s"]) / r["steps"])
         last = r
+    parts = view_bytes(target) if frames else None
     tmp.cleanup()
     return {
+        "frames": frames,
+        "view_bytes": parts,
         "ticks_recorded": last["ticks_recorded"],
         "nodes": last["nodes"],
         "candidates": last["candidates"],
@@ -408,7 +438,7 @@ def _paired(run, tree_path, pairs: int, path: str | os.PathLike | None) -> dict:
 
 
 def measure_harness(steps: int = 300, pairs: int = 5, tree_path: str | os.PathLike = SHIPPED_TREE,
-                    path: str | os.PathLike | None = None) -> dict:
+                    path: str | os.PathLike | None = None, frames: bool = False) -> dict:
     """The shipped executive (``trees/consistnav.yaml``) on the world-free harness, ~200 candidates.
 
     The tick is the real executive's: Perceive, UpdateMaps, UpdateCandidateMemory, the state
@@ -419,11 +449,12 @@ def measure_harness(steps: int = 300, pairs: int = 5, tree_path: str | os.PathLi
     def run(compiled, on_tick):
         return Harness(crowded_script()).run(compiled, max_steps=steps, on_tick=on_tick)
 
-    return _paired(run, tree_path, pairs, path)
+    return _paired(run, tree_path, pairs, path, frames)
 
 
 def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str = "toilet",
-                    tree_path: str | os.PathLike = SHIPPED_TREE, path: str | os.PathLike | None = None) -> dict:
+                    tree_path: str | os.PathLike = SHIPPED_TREE, path: str | os.PathLike | None = None,
+                    frames: bool = False) -> dict:
     """The shipped executive in a real pybullet episode: the tick includes perception (the
     simulated detector and depth projection), mapping and planning; 320x240 frames."""
     from consistnav_bt.loop import run_episode
@@ -443,7 +474,7 @@ def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str
         finally:
             world.close()
 
-    return _paired(run, tree_path, pairs, path)
+    return _paired(run, tree_path, pairs, path, frames)
 
 
 def _report(title: str, r: dict) -> None:
@@ -455,6 +486,9 @@ def _report(title: str, r: dict) -> None:
     extra = f"; the recorder alone {100 * r['direct']:.1f} %" if "direct" in r else ""
     print(f"  overhead:         {100 * r['overhead']:.1f} % of the tick (target <= 15 %){extra}")
     print(f"  size:             {r['bytes_per_tick']:.0f} bytes per tick (gzip level 1), {r['file_bytes']} bytes in all")
+    if r.get("view_bytes"):
+        print("  view per tick (JSON bytes before gzip): " +
+              ", ".join(f"{k} {v:.0f}" for k, v in r["view_bytes"].items()))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -465,6 +499,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pairs", type=int, default=5, help="harness: bare/recorded episode pairs")
     parser.add_argument("--episode-steps", type=int, default=150, help="pybullet episode: steps (0: skip)")
     parser.add_argument("--only", choices=("synthetic", "harness", "episode"), help="run one configuration")
+    parser.add_argument("--frames", action="store_true",
+                        help="harness and episode: record at the frames level (camera frames, map, every candidate)")
     args = parser.parse_args(argv)
     print(f"machine: nproc {os.cpu_count()}, python {platform.python_version()}, {platform.platform()}")
     ok = True
@@ -474,12 +510,13 @@ def main(argv: list[str] | None = None) -> int:
                 f"{args.block} ticks)", r)
         ok &= r["overhead"] <= 0.15
     if args.only in (None, "harness"):
-        r = measure_harness(args.steps, args.pairs)
-        _report("trees/consistnav.yaml on the harness", r)
+        r = measure_harness(args.steps, args.pairs, frames=args.frames)
+        _report("trees/consistnav.yaml on the harness" + (" (frames level)" if args.frames else ""), r)
         ok &= r["overhead"] <= 0.15
     if args.only in (None, "episode") and args.episode_steps > 0:
-        r = measure_episode(args.episode_steps)
-        _report("trees/consistnav.yaml in a pybullet episode (perception, mapping, planning)", r)
+        r = measure_episode(args.episode_steps, frames=args.frames)
+        _report("trees/consistnav.yaml in a pybullet episode (perception, mapping, planning)"
+                + (" (frames level)" if args.frames else ""), r)
     return 0 if ok else 1
 
 

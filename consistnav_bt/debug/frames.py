@@ -199,12 +199,20 @@ def unpack_cells(text: str, count: int) -> np.ndarray:
 
 
 def _any_blocks(a: np.ndarray, f: int) -> np.ndarray:
-    """``a`` (bool, shape multiple of ``f`` after padding) reduced by ``any`` over f x f blocks."""
+    """``a`` (bool) reduced by ``any`` over ``f x f`` blocks (padded with False to a multiple
+    of ``f``): an OR of the ``f*f`` strided views, much faster than a reshaped ``any``."""
     h, w = a.shape
     ph, pw = (-h) % f, (-w) % f
     if ph or pw:
         a = np.pad(a, ((0, ph), (0, pw)))
-    return a.reshape(a.shape[0] // f, f, a.shape[1] // f, f).any(axis=(1, 3))
+    if f == 1:
+        return a.copy()
+    out = a[0::f, 0::f].copy()
+    for i in range(f):
+        for j in range(f):
+            if i or j:
+                out |= a[i::f, j::f]
+    return out
 
 
 def coarse_cells(occupancy: Any, factor: int, window: tuple[int, int, int, int]) -> np.ndarray:
@@ -215,10 +223,10 @@ def coarse_cells(occupancy: Any, factor: int, window: tuple[int, int, int, int])
     occ = occupancy.evidence[sl] > 0
     blocked = getattr(occupancy, "blocked", None)
     if blocked is not None:
-        occ = occ | blocked[sl]
-    occ_c = _any_blocks(occ, factor)
-    exp_c = _any_blocks(np.asarray(occupancy.explored[sl], dtype=bool), factor)
-    return np.where(occ_c, OCCUPIED, np.where(exp_c, FREE, UNKNOWN)).astype(np.uint8)
+        occ |= blocked[sl]
+    out = _any_blocks(np.asarray(occupancy.explored[sl], dtype=bool), factor).view(np.uint8)
+    out[_any_blocks(occ, factor)] = OCCUPIED
+    return out
 
 
 class MapDeltas:
@@ -247,8 +255,12 @@ class MapDeltas:
         version = getattr(occupancy, "version", None)
         if version is not None and version == self._version:
             return
+        # one update since the last tick: it touched last_dirty only; else the explored window
+        one = version is not None and self._version is not None and version == self._version + 1
         self._version = version
-        win = getattr(occupancy, "explored_window", None)
+        win = getattr(occupancy, "last_dirty", None) if one else None
+        if win is None:
+            win = getattr(occupancy, "explored_window", None)
         h, w = occupancy.evidence.shape
         if win is None:
             return
