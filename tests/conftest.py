@@ -17,3 +17,16 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
                            HealthCheck.data_too_large])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+
+
+def pytest_terminal_summary(terminalreporter):
+    """One loud line when the viewer's browser tests were skipped (no Chromium here)."""
+    skipped = [r for r in terminalreporter.stats.get("skipped", [])
+               if "test_viewer_browser" in getattr(r, "nodeid", "")]
+    if not skipped:
+        return
+    import browser
+
+    reason = browser.missing() or "skipped"
+    terminalreporter.write_line(
+        f"VIEWER BROWSER TESTS SKIPPED ({len(skipped)}): {reason}", red=True, bold=True)
