@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench screenshots clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run_all
+
+# The viewer's screenshots in docs/img/ (docs/viewer.md): needs Debian's chromium.
+screenshots: $(STAMP)
+	$(PY) -m benchmarks.screenshots_viewer
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .hypothesis

@@ -760,6 +760,16 @@
     this._renderDetails();
   };
 
+  /** Scroll the tree (only the tree) so node `id` is in the middle of it. */
+  Viewer.prototype.reveal = function (id) {
+    var row = this.rows[id], box = this.treeBox;
+    if (!row) return;
+    for (var li = this.items[id].parentNode; li && li !== box; li = li.parentNode) {
+      if (li.classList && li.classList.contains("tn")) li.classList.remove("collapsed");
+    }
+    box.scrollTop = row.offsetTop - box.offsetTop - box.clientHeight / 2;
+  };
+
   Viewer.prototype._renderDetails = function () {
     var self = this, id = this.selected, n = this.nodes[id], box = this.details;
     if (!n) return;
@@ -877,6 +887,7 @@
     (data.ticks || []).forEach(function (t) { viewer.appendTick(t); });
     viewer.renderTick(0);
     window.viewer = viewer;
+    window.viewerReadyMs = performance.now();  // since navigation start (the benchmark reads it)
     document.body.setAttribute("data-ready", "1");
     return viewer;
   }

@@ -49,3 +49,15 @@
 - file: snapshots/version_99.snap.jsonl.gz
   argv: [replay, "{file}"]
   expect: snapshot-version
+- file: snapshots/view_version_3.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-version
+- file: snapshots/view_version_string.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-version
+- file: snapshots/view_recording_not_object.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-header
+- file: snapshots/view_params_not_object.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-header
