@@ -208,7 +208,7 @@ def test_the_candidate_table_sorts_and_a_node_shows_its_params_and_keys(open_pag
     page_path, snap = lookalike
     page = open_page(page_path)
     page.keyboard.press("End")
-    table = next(t.view["candidates"] for t in reversed(snap.ticks) if t.view and "candidates" in t.view)
+    table = frames.candidates_at(snap.ticks, len(snap.ticks) - 1)
     col = table["columns"].index("c_hat")
 
     def shown():
@@ -227,6 +227,23 @@ def test_the_candidate_table_sorts_and_a_node_shows_its_params_and_keys(open_pag
     details = page.locator("#details").inner_text()
     assert node.name in details and all(k in details for k in node.params) and all(k in details for k in node.reads)
     assert f"{node.source[0]}:{node.source[1]}" in details
+
+
+def test_the_candidate_table_is_the_memory_at_each_tick(open_page, tmp_path):
+    """A crowded memory (about 80 candidates, a few rows changing a tick): the page folds the
+    recorded rows into the same table as the snapshot's reader, and shows every row."""
+    from consistnav_bt.harness import crowded_script
+
+    snap = record_harness(tmp_path / "crowded.snap.jsonl.gz", script=crowded_script(60), max_steps=40)
+    html = tmp_path / "crowded.html"
+    assert main(["view", str(snap.path), "-o", str(html)]) == 0
+    page = open_page(html)
+    for n in (0, 1, 17, 39, 5):
+        expected = frames.candidates_at(snap.ticks, n)
+        got = page.evaluate(f"(() => {{ const c = viewer.candidatesAt({n}); return [c.full, c.table.size, c.table.rows.filter(r => r)]; }})()")
+        assert got == [True, expected["size"], expected["rows"]], n
+        page.locator("#scrub").fill(str(n))
+        assert page.locator("#candidates tbody tr").count() == expected["size"]
 
 
 def test_a_subtree_folds(open_page, lookalike):

@@ -129,17 +129,38 @@ def test_every_candidate_and_every_frontier_is_kept(tmp_path):
     script.frontiers = [(30.0 + i, float(i)) for i in range(12)]
     snap = record_harness(tmp_path / "crowded.snap.jsonl.gz", script=script, max_steps=20)
     pcm = blackboard.storage()["/memory/pcm"]
-    last = max((t for t in snap.ticks if t.view and "candidates" in t.view), key=lambda t: t.index)
-    table = last.view["candidates"]
+    table = frames.candidates_at(snap.ticks, len(snap.ticks) - 1)
     assert table["size"] == len(pcm) > 40 and len(table["rows"]) == len(pcm)
     assert table == frames.candidate_table(pcm)
     assert table["columns"] == list(frames.CANDIDATE_COLUMNS)
+    # the whole table once, then only the rows that changed or are new
+    parts = [t.view["candidates"] for t in snap.ticks if t.view and "candidates" in t.view]
+    assert parts[0]["full"] is True and not any(p.get("full") for p in parts[1:])
+    assert sum(len(p["rows"]) for p in parts[1:]) < len(parts[1:]) * len(pcm) / 4
     # the blackboard summary keeps only the top five rows and the list's head and tail
     summary = snap.blackboard_at(len(snap.ticks) - 1)
     assert len(summary["/memory/pcm"]["snapshot"]["rows"]) == 5
     assert summary["/map/frontiers"]["$type"] == "list" and summary["/map/frontiers"]["len"] == 12
     first = next(t.view["frontiers"] for t in snap.ticks if t.view and "frontiers" in t.view)
     assert [r[:2] for r in first] == [[30.0 + i, float(i)] for i in range(12)]
+
+
+def test_the_candidate_rows_fold_to_the_memory_at_every_tick(tmp_path):
+    """Every tick, the table folded from the recorded rows equals the memory's whole table."""
+    from consistnav_bt.tree import compile_file
+    from consistnav_bt.debug.recorder import SnapshotRecorder
+
+    compiled = compile_file(ROOT / "trees" / "consistnav.yaml")
+    path = tmp_path / "fold.snap.jsonl.gz"
+    expected = []
+    with SnapshotRecorder(path, compiled, post_tick=False, frames=True) as rec:
+        def hook(step, store):
+            rec.on_tick(step, store)
+            expected.append(frames.candidate_table(store["/memory/pcm"]))
+        Harness(crowded_script(60)).run(compiled, max_steps=40, on_tick=hook)
+    snap = read_snapshot(path)
+    for n in range(len(snap.ticks)):
+        assert frames.candidates_at(snap.ticks, n) == expected[n], n
 
 
 def test_cells_pack_four_to_a_byte_and_back():

@@ -88,3 +88,25 @@ def test_a_shipped_tree_validates_through_the_installed_console_script(installed
     assert "Traceback" not in proc.stdout + proc.stderr
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == [f"{s}: ok" for s in shipped]
+
+
+def test_the_wheel_carries_the_viewer_script_and_style(installed, tmp_path):
+    """``view`` from the installed wheel: its page inlines static/viewer.js and viewer.css,
+    which only package-data puts in the wheel."""
+    import py_trees
+
+    from consistnav_bt import blackboard
+    from consistnav_bt.debug.recorder import SnapshotRecorder
+
+    tree = py_trees.trees.BehaviourTree(py_trees.composites.Sequence("s", memory=False, children=[
+        py_trees.behaviours.Success("a")]))
+    blackboard.reset()
+    snap = tmp_path / "t.snap.jsonl.gz"
+    with SnapshotRecorder(snap, tree):
+        tree.tick()
+    exe = installed["venv"] / "bin" / "consistnav-bt"
+    page = tmp_path / "t.html"
+    proc = _run([exe, "view", snap, "-o", page], cwd=installed["work"], env=installed["env"])
+    assert proc.returncode == 0, proc.stderr
+    text = page.read_text(encoding="utf-8")
+    assert "function Viewer(" in text and ".tree ul" in text and "sortEpisodes" not in text

@@ -13,7 +13,7 @@ a picture. Recorded with ``SnapshotRecorder(..., frames=True)`` (``trial --snaps
       "grid": {"origin": [x, y], "cell": 0.1, "shape": [rows, cols]},  # once, when the map appears
       "map": [r0, c0, rows, cols, "AAVVqq..."],    # the rectangle of map cells that changed
       "frontiers": [[x, y, size, value, distance]],                    # every frontier
-      "candidates": {"size": n, "columns": [...], "rows": [[...]]}     # every candidate
+      "candidates": {"size": n, "full": true, "columns": [...], "rows": [[...]]}  # every candidate
     }
 
 Each part is present only at ticks where it changed (``frame`` and ``boxes`` whenever
@@ -40,13 +40,17 @@ The map
 
 Frontiers and candidates
     ``frontiers``: every ``/map/frontiers`` entry as ``[x, y, size, value, distance]``
-    (non-finite numbers as null). ``candidates``: every candidate of ``/memory/pcm`` with
-    :data:`CANDIDATE_COLUMNS` (``tier`` is the confidence tier's name; ``f`` the failure flag,
-    ``u`` the step the cooldown ends, ``dock_x``/``dock_y`` the docking point or null),
-    compared through the memory's ``snapshot_revision`` counter as the recorder does.
+    (non-finite numbers as null). ``candidates``: the candidates of ``/memory/pcm`` as rows
+    of :data:`CANDIDATE_COLUMNS` (``tier`` is the confidence tier's name; ``f`` the failure
+    flag, ``u`` the step the cooldown ends, ``dock_x``/``dock_y`` the docking point or null;
+    numbers rounded to 3 decimals): the whole table the first time (``"full": true``, with
+    ``columns``), then only the rows that changed or are new, with the new ``size`` (the
+    memory never removes a candidate, and ids are stable). Looked at only when the memory's
+    ``snapshot_revision`` counter moved, as the recorder does; a few rows change a tick where
+    the memory holds hundreds.
 
-:func:`map_at` and :func:`unpack_cells` read the map back (tests and tools); the viewer's
-JavaScript does the same in the page.
+:func:`map_at`, :func:`candidates_at` and :func:`unpack_cells` read the map and the table
+back (tests and tools); the viewer's JavaScript does the same in the page.
 """
 
 from __future__ import annotations
@@ -149,33 +153,102 @@ def frontier_rows(frontiers: Any) -> list[list[Any]]:
     return rows
 
 
-def candidate_table(pcm: Any) -> dict[str, Any] | None:
-    """Every candidate of a :class:`~consistnav_bt.memory.CandidateMemory` as a table
-    (:data:`CANDIDATE_COLUMNS`, rows by id); None for anything else."""
+_NUMERIC = ("c_hat", "s", "m_plus", "m_minus", "n", "iota_bar", "pi", "f", "u", "fail_count")
+
+
+def candidate_arrays(pcm: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(numbers, tiers)`` of every candidate of a
+    :class:`~consistnav_bt.memory.CandidateMemory`: an ``n x 15`` float matrix of
+    :data:`CANDIDATE_COLUMNS` but ``tier`` (rounded to 3 decimals; NaN for no docking point)
+    and the tiers (0 low, 1 medium, 2 high). None for anything else."""
     try:
         n = len(pcm)
         mu = np.asarray(pcm.mu, dtype=float).reshape(-1, 2)[:n]
-        fields = {name: np.asarray(getattr(pcm, name))[:n] for name in
-                  ("c_hat", "s", "m_plus", "m_minus", "n", "iota_bar", "pi", "f", "u", "fail_count")}
+        fields = [np.asarray(getattr(pcm, name), dtype=float).reshape(-1)[:n] for name in _NUMERIC]
         dock = np.asarray(pcm.dock, dtype=float).reshape(-1, 2)[:n]
     except (AttributeError, TypeError, ValueError):
         return None
-    from consistnav_bt.memory import TIER_NAMES, confidence_tier
+    from consistnav_bt.memory import confidence_tier
 
-    tiers = [TIER_NAMES[int(t)] for t in np.asarray(confidence_tier(fields["c_hat"])).reshape(-1)]
-    r3 = {k: np.round(v.astype(float), 3).tolist() for k, v in fields.items()
-          if k in ("c_hat", "s", "n", "iota_bar", "pi")}
-    ints = {k: v.astype(np.int64).tolist() for k, v in fields.items()
-            if k in ("m_plus", "m_minus", "f", "u", "fail_count")}
-    xs, ys = np.round(mu[:, 0], 3).tolist(), np.round(mu[:, 1], 3).tolist()
-    dx = [None if not math.isfinite(v) else round(v, 3) for v in dock[:, 0].tolist()]
-    dy = [None if not math.isfinite(v) else round(v, 3) for v in dock[:, 1].tolist()]
+    numbers = np.column_stack([np.arange(n, dtype=float), mu[:, 0], mu[:, 1], *fields, dock[:, 0], dock[:, 1]])
+    tiers = np.asarray(confidence_tier(fields[0]), dtype=np.int64).reshape(-1)
+    return np.round(numbers, 3), tiers
+
+
+def candidate_rows(numbers: np.ndarray, tiers: np.ndarray, index: Any = None) -> list[list[Any]]:
+    """Rows of :data:`CANDIDATE_COLUMNS` for the candidates ``index`` (default: all)."""
+    from consistnav_bt.memory import TIER_NAMES
+
+    idx = np.arange(len(numbers)) if index is None else np.asarray(index, dtype=np.int64)
     rows = []
-    for i in range(n):
-        rows.append([i, xs[i], ys[i], r3["c_hat"][i], r3["s"][i], ints["m_plus"][i], ints["m_minus"][i],
-                     r3["n"][i], r3["iota_bar"][i], r3["pi"][i], tiers[i], ints["f"][i], ints["u"][i],
-                     ints["fail_count"][i], dx[i], dy[i]])
-    return {"size": n, "columns": list(CANDIDATE_COLUMNS), "rows": rows}
+    for i, r in zip(idx.tolist(), numbers[idx].tolist()):
+        rows.append([int(r[0]), r[1], r[2], r[3], r[4], int(r[5]), int(r[6]), r[7], r[8], r[9],
+                     TIER_NAMES[int(tiers[i])], int(r[10]), int(r[11]), int(r[12]),
+                     None if r[13] != r[13] else r[13], None if r[14] != r[14] else r[14]])
+    return rows
+
+
+def candidate_table(pcm: Any) -> dict[str, Any] | None:
+    """Every candidate of a :class:`~consistnav_bt.memory.CandidateMemory` as a table
+    (:data:`CANDIDATE_COLUMNS`, rows by id); None for anything else."""
+    got = candidate_arrays(pcm)
+    if got is None:
+        return None
+    numbers, tiers = got
+    return {"size": len(numbers), "columns": list(CANDIDATE_COLUMNS), "rows": candidate_rows(numbers, tiers)}
+
+
+class CandidateRows:
+    """The candidates part of ``view``: the whole table once (``"full": true``), then only the
+    rows that changed or are new (candidates are never removed; ids are stable)."""
+
+    def __init__(self) -> None:
+        self._pcm: Any = None
+        self._rev: Any = None
+        self._numbers: np.ndarray | None = None
+        self._tiers: np.ndarray | None = None
+
+    def capture(self, pcm: Any, view: dict[str, Any]) -> None:
+        rev = getattr(pcm, "snapshot_revision", None)
+        if pcm is self._pcm and rev is not None and rev == self._rev:
+            return
+        got = candidate_arrays(pcm)
+        if got is None:
+            return
+        numbers, tiers = got
+        old, old_tiers = self._numbers, self._tiers
+        full = pcm is not self._pcm or old is None or len(numbers) < len(old)
+        self._pcm, self._rev, self._numbers, self._tiers = pcm, rev, numbers, tiers
+        if full:
+            view["candidates"] = {"size": len(numbers), "full": True, "columns": list(CANDIDATE_COLUMNS),
+                                  "rows": candidate_rows(numbers, tiers)}
+            return
+        k = len(old)
+        same = (numbers[:k] == old) | (np.isnan(numbers[:k]) & np.isnan(old))
+        changed = np.flatnonzero(~same.all(axis=1) | (tiers[:k] != old_tiers))
+        idx = np.concatenate([changed, np.arange(k, len(numbers))])
+        if len(idx):
+            view["candidates"] = {"size": len(numbers), "rows": candidate_rows(numbers, tiers, idx)}
+
+
+def candidates_at(ticks: Any, index: int) -> dict[str, Any] | None:
+    """The candidate table after tick ``index``, folded from the ticks' views (a full table,
+    then the rows each tick changed), as :func:`candidate_table` makes it; None if none."""
+    rows: dict[int, list] = {}
+    table = None
+    for tick in list(ticks)[: index + 1]:
+        part = (getattr(tick, "view", None) or {}).get("candidates")
+        if part is None:
+            continue
+        if part.get("full") or table is None:
+            rows = {}
+            table = {"size": 0, "columns": list(part.get("columns") or CANDIDATE_COLUMNS)}
+        rows.update({r[0]: r for r in part["rows"]})
+        table["size"] = part["size"]
+    if table is None:
+        return None
+    table["rows"] = [rows[k] for k in sorted(rows)]
+    return table
 
 
 # -- the map ----------------------------------------------------------------------------------
@@ -298,9 +371,7 @@ class ViewCapture:
         self._maps = MapDeltas(map_cell_m)
         self._frontiers_obj: Any = None
         self._frontiers: list | None = None
-        self._pcm: Any = None
-        self._pcm_rev: Any = None
-        self._candidates: dict | None = None
+        self._candidates = CandidateRows()
 
     def capture(self, store: dict[str, Any]) -> dict[str, Any] | None:
         view: dict[str, Any] = {}
@@ -325,13 +396,7 @@ class ViewCapture:
                 view["frontiers"] = rows
         pcm = store.get("/memory/pcm")
         if pcm is not None:
-            rev = getattr(pcm, "snapshot_revision", None)
-            if pcm is not self._pcm or rev is None or rev != self._pcm_rev:
-                self._pcm, self._pcm_rev = pcm, rev
-                table = candidate_table(pcm)
-                if table is not None and table != self._candidates:
-                    self._candidates = table
-                    view["candidates"] = table
+            self._candidates.capture(pcm, view)
         return view or None
 
 

@@ -337,7 +337,17 @@
     var view = rec.view || {};
     if (view.frame) this.viewTracks.frame.push(t, { frame: view.frame, boxes: view.boxes || [], tick: t });
     if (view.frontiers) { this.viewTracks.frontiers.push(t, view.frontiers); this._growRows(view.frontiers, 0, 1); }
-    if (view.candidates) { this.viewTracks.candidates.push(t, view.candidates); this._growRows(view.candidates.rows || [], 1, 2); }
+    if (view.candidates) {
+      // the whole table ("full"), then the rows that changed: fold them into a table per change
+      // (rows are kept at the index of their id, so the next change can replace them)
+      var part = view.candidates, before = t ? this.viewTracks.candidates.at(t - 1) : undefined;
+      var fresh = part.full || !before;
+      var table = { size: part.size, columns: fresh ? part.columns || [] : before.columns,
+        rows: fresh ? [] : before.rows.slice() };
+      (part.rows || []).forEach(function (r) { if (Array.isArray(r) && r[0] >= 0) table.rows[r[0]] = r; });
+      this.viewTracks.candidates.push(t, table);
+      this._growRows(part.rows || [], 1, 2);
+    }
     if (view.grid) { this.viewTracks.grid.push(t, view.grid); this.mapKeys = Object.create(null); this.mapBox = null; }
     this.mapDeltas.push(view.map || null);
     if (view.map) this._growMap(view.map);
