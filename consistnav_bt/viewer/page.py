@@ -1,7 +1,7 @@
 """One snapshot as one HTML page: the data the page draws, and the page around it.
 
 The page is a single file: its style (``static/viewer.css``), its script
-(``static/viewer.js``) and its data are inlined, so it needs no network, no server and no
+(``static/viewer.js``, ``panels.js``, ``map.js``) and its data are inlined, so it needs no network, no server and no
 build step, and opens from ``file://``. The data is one JSON object in a
 ``<script type="application/json" id="viewer-data">`` element::
 
@@ -41,6 +41,8 @@ from consistnav_bt.debug.reader import Snapshot, read_snapshot
 DATA_VERSION = 1
 STATIC = Path(__file__).resolve().parent / "static"
 _HEADER_KEYS = ("format", "version", "tree", "meta", "recording", "sources")
+#: The page's scripts, inlined in this order (viewer.js defines the Viewer the others extend).
+SCRIPTS = ("viewer.js", "panels.js", "map.js")
 
 
 @lru_cache(maxsize=8)
@@ -112,7 +114,7 @@ ConsistNavViewer.boot(document.getElementById("app"), JSON.parse(document.getEle
 def render_page(data: dict[str, Any]) -> str:
     """The self-contained HTML page for ``data`` (see :func:`page_data`)."""
     return PAGE.format(title=html.escape(str(data.get("title", "snapshot"))),
-                       css=static_text("viewer.css"), js=static_text("viewer.js"),
+                       css=static_text("viewer.css"), js="\n".join(static_text(n) for n in SCRIPTS),
                        data=embed_json(data))
 
 

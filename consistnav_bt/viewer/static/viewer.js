@@ -11,6 +11,10 @@
  * so a page built from a file and a live feed (which pushes the same records as they
  * happen) share everything. Derived indexes (each key's changes, poses, markers, map deltas)
  * are built in appendTick, so renderTick costs the same at any tick.
+ *
+ * This file holds the data model, the page's frame, the timeline and the keys; panels.js
+ * (tree, blackboard, candidates, node details) and map.js (map, camera) add their methods to
+ * the same Viewer. The page inlines the three in that order.
  */
 (function () {
   "use strict";
@@ -52,21 +56,17 @@
     });
     return e;
   }
-
   function stateClass(state) {
     if (state === null || state === undefined) return "state-none";
     var s = String(state);
     if (KNOWN_STATES.indexOf(s) >= 0) return "state-" + s;
     return "state-other";
   }
-
   function json(v) {
     try { return JSON.stringify(v); } catch (e) { return String(v); }
   }
-
   function isArraySummary(v) { return v && typeof v === "object" && !Array.isArray(v) && v.$type === "ndarray"; }
   function isListSummary(v) { return v && typeof v === "object" && !Array.isArray(v) && v.$type === "list"; }
-
   /** A summary on one line, as `replay` prints it. */
   function formatValue(v) {
     if (v === REMOVED) return "(removed)";
@@ -93,9 +93,7 @@
     }
     return json(v);
   }
-
   function clip(text, n) { return text.length > n ? text.slice(0, n - 3) + "..." : text; }
-
   /** Index of the last entry of the sorted array `ticks` that is <= n, or -1. */
   function lastAtOrBefore(ticks, n) {
     var lo = 0, hi = ticks.length - 1, ans = -1;
@@ -105,13 +103,11 @@
     }
     return ans;
   }
-
   function b64bytes(text) {
     var bin = atob(text), out = new Uint8Array(bin.length);
     for (var i = 0; i < bin.length; i++) out[i] = bin.charCodeAt(i);
     return out;
   }
-
   /** A change list: the ticks at which something changed, and the values. */
   function Track() { this.ticks = []; this.values = []; }
   Track.prototype.push = function (tick, value) {
@@ -124,7 +120,6 @@
     return i < 0 ? undefined : this.values[i];
   };
   Track.prototype.indexAt = function (n) { return lastAtOrBefore(this.ticks, n); };
-
   // -- the viewer -----------------------------------------------------------------------------
   /**
    * new Viewer(root, data): build the page's frame for `data` (the page data without ticks:
@@ -163,7 +158,6 @@
     this._bbKeys = [];
     this._build();
   }
-
   Viewer.prototype._build = function () {
     var self = this, root = this.root;
     root.textContent = "";
@@ -270,50 +264,10 @@
     root.appendChild(el("main", { className: "body" }, [left, el("div", { className: "right" }, [views, cands, bb])]));
     this._keys();
   };
-
-  Viewer.prototype._node = function (id, depth) {
-    var self = this, n = this.nodes[id];
-    var kids = n.children || [];
-    var tog = kids.length ? el("button", { type: "button", className: "tog", "aria-label": "fold", text: "\u25be",
-      onclick: function (ev) { ev.stopPropagation(); self.fold(id, !self.items[id].classList.contains("collapsed")); } }) : el("span", { className: "tog-space" });
-    var title = n.type + (n.source ? "  " + n.source[0] + ":" + n.source[1] + ":" + n.source[2] : "");
-    var row = el("div", { className: "row st-NOT_TICKED", id: "node-" + id, "data-id": id, "data-status": ".", title: title,
-      tabindex: -1, onclick: function () { self.select(id); } }, [
-      tog, el("span", { className: "kind mono", text: KIND_SYMBOLS[n.kind] || "-->" }), " ",
-      el("span", { className: "name", text: n.name }), " ",
-      el("span", { className: "type muted", text: n.type && n.type !== n.name ? n.type : "" }),
-      el("span", { className: "mark" })
-    ]);
-    var li = el("li", { className: "tn", role: "treeitem", "aria-expanded": kids.length ? "true" : null }, [row]);
-    this.rows[id] = row;
-    this.items[id] = li;
-    if (kids.length) {
-      var ul = el("ul", { role: "group" });
-      kids.forEach(function (c) { ul.appendChild(self._node(c, depth + 1)); });
-      li.appendChild(ul);
-    }
-    return li;
-  };
-
-  Viewer.prototype.fold = function (id, collapsed) {
-    var li = this.items[id];
-    if (!li || !(this.nodes[id].children || []).length) return;
-    li.classList.toggle("collapsed", collapsed);
-    li.setAttribute("aria-expanded", collapsed ? "false" : "true");
-  };
-  Viewer.prototype.foldAll = function (collapsed) {
-    for (var i = 0; i < this.nodes.length; i++) this.fold(i, collapsed && i !== 0);
-  };
-  Viewer.prototype.foldNotTicked = function () {
-    var t = this.ticks[this.current];
-    for (var i = 0; i < this.nodes.length; i++) this.fold(i, !!t && t.status.charAt(i) === ".");
-  };
-
   Viewer.prototype.setBanner = function (text) {
     this.banner.hidden = !text;
     this.banner.textContent = text ? "Damaged or incomplete snapshot: " + text + ". The page shows the ticks it holds." : "";
   };
-
   // -- appendTick: fold one record into the indexes ----------------------------------------------
   Viewer.prototype.appendTick = function (rec) {
     var t = this.ticks.length;
@@ -373,13 +327,11 @@
     this._timelineDirty = true;
     return t;
   };
-
   function lastItem(summary) {
     if (Array.isArray(summary)) return summary.length ? summary[summary.length - 1] : null;
     if (isListSummary(summary)) { var tail = summary.tail || []; return tail.length ? tail[tail.length - 1] : null; }
     return null;
   }
-
   Viewer.prototype._grow = function (x, y) {
     if (typeof x !== "number" || typeof y !== "number" || !isFinite(x) || !isFinite(y)) return;
     var b = this.bounds;
@@ -400,8 +352,7 @@
       this._grow(g.origin[0] + c1 * g.cell, g.origin[1] + r1 * g.cell);
     }
   };
-
-  // -- lookups ----------------------------------------------------------------------------------
+  // -- lookups (the map's, mapAt, is in map.js; the candidates', candidatesAt, in panels.js) --------
   /** The summary of `key` after tick n (undefined if never written, REMOVED if removed). */
   Viewer.prototype.valueAt = function (key, n) {
     var tr = this.tracks[key];
@@ -416,36 +367,6 @@
     }
     return out;
   };
-  /** The map cells after tick n (Uint8Array, grid.shape row-major), or null. */
-  Viewer.prototype.mapAt = function (n) {
-    var gi = this.viewTracks.grid.indexAt(n);
-    if (gi < 0) return null;
-    var g = this.viewTracks.grid.values[gi], start = this.viewTracks.grid.ticks[gi];
-    var size = g.shape[0] * g.shape[1], K = KEYFRAME_EVERY;
-    // keyframe q holds the cells after tick start + q*K; start from the last one made
-    var j = Math.floor((n - start) / K), q = j;
-    while (q >= 0 && !this.mapKeys[start + q * K]) q--;
-    var cells, from;
-    if (q >= 0) { cells = this.mapKeys[start + q * K].slice(); from = start + q * K + 1; }
-    else { cells = new Uint8Array(size); from = start; }
-    for (q = q + 1; q <= j; q++) {
-      var kt = start + q * K;
-      for (var t = from; t <= kt; t++) this._applyMap(cells, g, this.mapDeltas[t]);
-      this.mapKeys[kt] = cells.slice();
-      from = kt + 1;
-    }
-    for (var t2 = from; t2 <= n; t2++) this._applyMap(cells, g, this.mapDeltas[t2]);
-    return cells;
-  };
-  Viewer.prototype._applyMap = function (cells, g, d) {
-    if (!d) return;
-    var r0 = d[0], c0 = d[1], h = d[2], w = d[3], bytes = b64bytes(d[4]), W = g.shape[1];
-    for (var r = 0; r < h; r++) {
-      var rowBase = (r0 + r) * W + c0, k = r * w;
-      for (var c = 0; c < w; c++, k++) cells[rowBase + c] = (bytes[k >> 2] >> ((k & 3) << 1)) & 3;
-    }
-  };
-
   // -- renderTick -----------------------------------------------------------------------------------
   Viewer.prototype.renderTick = function (n) {
     var t0 = performance.now();
@@ -465,14 +386,12 @@
     this.lastRenderMs = performance.now() - t0;
     return n;
   };
-
   Viewer.prototype._renderEmpty = function () {
     this.tickTotal.textContent = "/ no ticks";
     this.stateOut.textContent = "-";
     this.mapNote.textContent = "No ticks: nothing to draw.";
     this.frameNote.textContent = "No ticks.";
   };
-
   Viewer.prototype._renderNow = function (rec, n) {
     var count = this.ticks.length;
     if (String(this.tickInput.value) !== String(n)) this.tickInput.value = n;
@@ -492,347 +411,6 @@
     var ms = this.markerLayer.children;
     for (var j = 0; j < ms.length; j++) ms[j].classList.toggle("at", +ms[j].getAttribute("data-tick") === n);
   };
-
-  Viewer.prototype._renderTree = function (rec) {
-    var s = rec.status || "";
-    for (var i = 0; i < this.rows.length; i++) {
-      var code = s.charAt(i) || ".";
-      var row = this.rows[i];
-      var old = row.getAttribute("data-status");
-      if (old === code) continue;
-      row.setAttribute("data-status", code);
-      row.classList.remove("st-" + (STATUS_NAMES[old] || "INVALID"));
-      row.classList.add("st-" + (STATUS_NAMES[code] || "INVALID"));
-      row.classList.toggle("ticked", code !== ".");
-      row.lastChild.textContent = STATUS_MARKS[code] || "";
-      this.items[i].classList.toggle("ticked", code !== ".");
-    }
-  };
-
-  Viewer.prototype._renderBlackboard = function (n, force) {
-    var self = this, rec = this.ticks[n];
-    if (!rec) return;
-    var filter = (this.bbFilter.value || "").trim().toLowerCase();
-    var keys = Object.keys(this.tracks).sort();
-    var changed = rec.changed || {}, removed = rec.removed || [];
-    var body = this.bbBody;
-    keys.forEach(function (key) {
-      var v = self.tracks[key].at(n);
-      var row = self._bbRows[key];
-      var visible = (v !== undefined && (v !== REMOVED || removed.indexOf(key) >= 0)) && (!filter || key.toLowerCase().indexOf(filter) >= 0);
-      if (!row) {
-        if (!visible) return;
-        row = self._bbRows[key] = { tr: el("tr", { "data-key": key }), value: undefined, prev: undefined };
-        row.k = el("td", { className: "mono key", text: key });
-        row.v = el("td", { className: "mono val" });
-        row.p = el("td", { className: "mono was muted" });
-        row.tr.appendChild(row.k); row.tr.appendChild(row.v); row.tr.appendChild(row.p);
-        var at = lastAtOrBefore(self._bbKeys, key) + 1;  // keep the rows in key order
-        var next = at < self._bbKeys.length ? self._bbRows[self._bbKeys[at]].tr : null;
-        self._bbKeys.splice(at, 0, key);
-        body.insertBefore(row.tr, next);
-      }
-      row.tr.hidden = !visible;
-      if (!visible) return;
-      var isChanged = n > 0 && (Object.prototype.hasOwnProperty.call(changed, key) || removed.indexOf(key) >= 0);
-      row.tr.classList.toggle("changed", isChanged);
-      if (row.value !== v || force) {
-        row.value = v;
-        var text = formatValue(v);
-        row.v.textContent = clip(text, 240);
-        row.v.title = text.length > 240 ? clip(text, 4000) : "";
-      }
-      var before = isChanged ? self.tracks[key].at(n - 1) : undefined;
-      var beforeText = isChanged ? (before === undefined ? "(new)" : clip(formatValue(before), 120)) : "";
-      if (row.prev !== beforeText) { row.prev = beforeText; row.p.textContent = beforeText; }
-    });
-  };
-
-  /** The candidate table at tick n: {table, full, tick} or null. */
-  Viewer.prototype.candidatesAt = function (n) {
-    var vt = this.viewTracks.candidates, i = vt.indexAt(n);
-    if (i >= 0) return { table: vt.values[i], full: true, tick: vt.ticks[i] };
-    var tr = this.tracks["/memory/pcm"], j = tr ? tr.indexAt(n) : -1, pcm = j >= 0 ? tr.values[j] : undefined;
-    if (pcm && pcm.snapshot && Array.isArray(pcm.snapshot.rows)) return { table: pcm.snapshot, full: false, tick: tr.ticks[j] };
-    return null;
-  };
-
-  Viewer.prototype._renderCandidates = function (n) {
-    var self = this, got = this.candidatesAt(n);
-    var active = this.valueAt("/exec/active", n);
-    var key = got ? got.tick + ":" + (got.full ? 1 : 0) + ":" + this.sort.key + ":" + this.sort.dir : "none";
-    if (key === this._candKey) { this._markActive(active); return; }
-    this._candKey = key;
-    var table = this.candTable;
-    table.textContent = "";
-    if (!got) { this.candCaption.textContent = "No candidate memory (/memory/pcm) at this tick."; return; }
-    var cols = got.table.columns || [], rows = (got.table.rows || []).slice();
-    var size = got.table.size !== undefined ? got.table.size : rows.length;
-    this.candCaption.textContent = got.full ? size + " candidates (every one; click a column to sort)"
-      : "top " + rows.length + " of " + size + " candidates by priority (recorded without --frames: only the top rows are stored)";
-    var si = cols.indexOf(this.sort.key);
-    if (si < 0) { si = cols.indexOf("pi"); }
-    if (si >= 0) {
-      var dir = this.sort.dir;
-      rows.sort(function (a, b) {
-        var x = a[si], y = b[si];
-        if (x === y) return a[0] - b[0];
-        if (x === null || x === undefined) return 1;
-        if (y === null || y === undefined) return -1;
-        return (x < y ? -1 : 1) * dir;
-      });
-    }
-    var head = el("tr");
-    cols.forEach(function (c) {
-      var mark = c === cols[si] ? (self.sort.dir > 0 ? " \u25b2" : " \u25bc") : "";
-      head.appendChild(el("th", { text: c + mark, "data-col": c, tabindex: 0, role: "columnheader",
-        onclick: function () { self.sortCandidates(c); },
-        onkeydown: function (ev) { if (ev.key === "Enter") self.sortCandidates(c); } }));
-    });
-    table.appendChild(el("thead", {}, [head]));
-    var body = el("tbody");
-    var ti = cols.indexOf("tier");
-    rows.forEach(function (r) {
-      var tr = el("tr", { "data-id": r[0] });
-      for (var c = 0; c < cols.length; c++) {
-        var v = r[c];
-        tr.appendChild(el("td", { text: v === null || v === undefined ? "-" : String(v), className: c === ti ? "tier tier-" + v : null }));
-      }
-      body.appendChild(tr);
-    });
-    table.appendChild(body);
-    this._markActive(active);
-  };
-
-  Viewer.prototype._markActive = function (active) {
-    var trs = this.candTable.querySelectorAll("tbody tr");
-    for (var i = 0; i < trs.length; i++) trs[i].classList.toggle("active", +trs[i].getAttribute("data-id") === active);
-  };
-
-  /** Sort the candidate table by column `col` (again: reverse). */
-  Viewer.prototype.sortCandidates = function (col) {
-    if (this.sort.key === col) this.sort.dir = -this.sort.dir; else { this.sort.key = col; this.sort.dir = col === "id" ? 1 : -1; }
-    this._candKey = null;
-    this._renderCandidates(this.current);
-  };
-
-  Viewer.prototype._frontiersAt = function (n) {
-    var vt = this.viewTracks.frontiers, i = vt.indexAt(n);
-    if (i >= 0) return { rows: vt.values[i], full: true };
-    var v = this.valueAt("/map/frontiers", n), items = null, total = 0;
-    if (Array.isArray(v)) { items = v; total = v.length; }
-    else if (isListSummary(v)) { items = (v.head || []).concat(v.tail || []); total = v.len; }
-    if (!items) return { rows: [], full: true };
-    var rows = [];
-    items.forEach(function (f) {
-      var wp = f && f.waypoint;
-      if (Array.isArray(wp)) rows.push([wp[0], wp[1], f.size, f.value, f.distance]);
-      else if (Array.isArray(f) && f.length >= 2) rows.push([f[0], f[1]]);
-    });
-    return { rows: rows, full: rows.length >= total, total: total };
-  };
-
-  Viewer.prototype._renderMap = function (n) {
-    var cv = this.canvas, ctx = cv.getContext("2d"), W = cv.width, H = cv.height;
-    ctx.setTransform(1, 0, 0, 1, 0, 0);
-    var bg = MAP_COLOURS[0];
-    ctx.fillStyle = "rgb(" + bg.join(",") + ")";
-    ctx.fillRect(0, 0, W, H);
-    var b = this.bounds;
-    if (!b) { this.mapNote.textContent = "Nothing to place on a map (no pose recorded)."; return; }
-    var pad = 1.0, x0 = b[0] - pad, y0 = b[1] - pad, x1 = b[2] + pad, y1 = b[3] + pad;
-    var s = Math.min(W / (x1 - x0), H / (y1 - y0));
-    var ox = (W - s * (x1 - x0)) / 2, oy = (H - s * (y1 - y0)) / 2;
-    function px(x) { return ox + (x - x0) * s; }
-    function py(y) { return H - (oy + (y - y0) * s); }
-    var notes = [];
-    // the occupancy map
-    var gi = this.viewTracks.grid.indexAt(n);
-    if (gi >= 0 && this.mapBox) {
-      var g = this.viewTracks.grid.values[gi], cells = this.mapAt(n), mb = this.mapBox;
-      var bw = mb[3] - mb[1], bh = mb[2] - mb[0];
-      if (!this._mapCanvas) this._mapCanvas = document.createElement("canvas");
-      var mc = this._mapCanvas;
-      if (mc.width !== bw || mc.height !== bh) { mc.width = bw; mc.height = bh; }
-      var mctx = mc.getContext("2d"), img = mctx.createImageData(bw, bh), px4 = img.data, Wg = g.shape[1];
-      for (var r = 0; r < bh; r++) {
-        // image row 0 is the top: the highest map row (y grows up)
-        var src = (mb[0] + (bh - 1 - r)) * Wg + mb[1], dst = r * bw * 4;
-        for (var c = 0; c < bw; c++, dst += 4) {
-          var col = MAP_COLOURS[cells[src + c]] || MAP_COLOURS[0];
-          px4[dst] = col[0]; px4[dst + 1] = col[1]; px4[dst + 2] = col[2]; px4[dst + 3] = 255;
-        }
-      }
-      mctx.putImageData(img, 0, 0);
-      ctx.imageSmoothingEnabled = false;
-      var wx0 = g.origin[0] + mb[1] * g.cell, wy1 = g.origin[1] + mb[2] * g.cell;
-      ctx.drawImage(mc, px(wx0), py(wy1), bw * g.cell * s, bh * g.cell * s);
-    } else if (this.recording.frames) {
-      notes.push("no occupancy map on the blackboard (this stack publishes none)");
-    } else {
-      notes.push("the occupancy map was not recorded (record with --frames)");
-    }
-    // the trajectory up to the tick
-    ctx.strokeStyle = "#2f6fdf"; ctx.lineWidth = 2; ctx.beginPath();
-    var started = false;
-    for (var t = 0; t <= n; t++) {
-      var p = this.poses[t];
-      if (!p) continue;
-      if (!started) { ctx.moveTo(px(p[0]), py(p[1])); started = true; } else ctx.lineTo(px(p[0]), py(p[1]));
-    }
-    ctx.stroke();
-    // frontiers
-    var fr = this._frontiersAt(n);
-    ctx.fillStyle = "#8e44ad";
-    fr.rows.forEach(function (f) { if (typeof f[0] === "number") ctx.fillRect(px(f[0]) - 3, py(f[1]) - 3, 6, 6); });
-    if (!fr.full) notes.push(fr.rows.length + " of " + fr.total + " frontiers shown (record with --frames for all)");
-    // candidates
-    var got = this.candidatesAt(n), active = this.valueAt("/exec/active", n), dock = null;
-    if (got) {
-      var cols = got.table.columns || [], ix = cols.indexOf("x"), iy = cols.indexOf("y"), it = cols.indexOf("tier"),
-        iff = cols.indexOf("f"), idx = cols.indexOf("dock_x"), idy = cols.indexOf("dock_y");
-      (got.table.rows || []).forEach(function (row) {
-        var x = row[ix], y = row[iy];
-        if (typeof x !== "number" || typeof y !== "number") return;
-        var cx = px(x), cy = py(y);
-        ctx.beginPath(); ctx.arc(cx, cy, 4.5, 0, 2 * Math.PI);
-        ctx.fillStyle = TIER_COLOURS[row[it]] || TIER_COLOURS.low; ctx.fill();
-        if (iff >= 0 && row[iff] > 0) {
-          ctx.strokeStyle = "#b3261e"; ctx.lineWidth = 1.5; ctx.beginPath();
-          ctx.moveTo(cx - 4, cy - 4); ctx.lineTo(cx + 4, cy + 4); ctx.moveTo(cx + 4, cy - 4); ctx.lineTo(cx - 4, cy + 4); ctx.stroke();
-        }
-        if (row[0] === active) {
-          ctx.strokeStyle = "#111"; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(cx, cy, 8, 0, 2 * Math.PI); ctx.stroke();
-          if (idx >= 0 && typeof row[idx] === "number") dock = [row[idx], row[idy]];
-        }
-      });
-      if (!got.full) notes.push("only the top candidates were recorded (record with --frames for all)");
-    }
-    // subgoal and docking point
-    var sub = this.valueAt("/plan/subgoal", n), kind = this.valueAt("/plan/subgoal_kind", n);
-    if (!dock && kind === "dock" && Array.isArray(sub)) dock = sub;
-    if (dock) {
-      ctx.strokeStyle = "#0b7285"; ctx.lineWidth = 2;
-      ctx.strokeRect(px(dock[0]) - 5, py(dock[1]) - 5, 10, 10);
-    }
-    if (Array.isArray(sub) && typeof sub[0] === "number") {
-      var sx = px(sub[0]), sy = py(sub[1]);
-      ctx.strokeStyle = "#d6336c"; ctx.lineWidth = 2; ctx.beginPath();
-      ctx.moveTo(sx - 7, sy); ctx.lineTo(sx + 7, sy); ctx.moveTo(sx, sy - 7); ctx.lineTo(sx, sy + 7); ctx.stroke();
-    }
-    // the agent
-    var pose = this.poses[n];
-    if (pose) {
-      var ax = px(pose[0]), ay = py(pose[1]), th = pose[2] || 0;
-      ctx.save(); ctx.translate(ax, ay); ctx.rotate(-th);
-      ctx.fillStyle = "#2f6fdf"; ctx.strokeStyle = "#fff"; ctx.lineWidth = 1.5;
-      ctx.beginPath(); ctx.moveTo(10, 0); ctx.lineTo(-6, 6); ctx.lineTo(-3, 0); ctx.lineTo(-6, -6); ctx.closePath();
-      ctx.fill(); ctx.stroke(); ctx.restore();
-    }
-    this.mapNote.textContent = (typeof kind === "string" && kind !== "none" ? "subgoal: " + kind + ". " : "") + notes.join("; ");
-  };
-
-  Viewer.prototype._renderFrame = function (n) {
-    if (!this.recording.frames) {
-      this.frameImg.hidden = true; this.boxLayer.textContent = "";
-      this.frameNote.textContent = "Camera frames were not recorded in this snapshot (record them with `consistnav-bt trial ... --snapshots all --frames`).";
-      return;
-    }
-    var vt = this.viewTracks.frame, i = vt.indexAt(n);
-    if (i < 0) { this.frameImg.hidden = true; this.boxLayer.textContent = ""; this.frameNote.textContent = "No camera frame up to this tick."; return; }
-    var f = vt.values[i];
-    if (this._frameShown !== f) {
-      this._frameShown = f;
-      this.frameImg.src = "data:image/jpeg;base64," + f.frame;
-      this.frameImg.hidden = false;
-      var layer = this.boxLayer, img = this.frameImg;
-      layer.textContent = "";
-      var place = function () {  // boxes are in frame pixels: placed in percent of the image
-        var ww = img.naturalWidth || 160, hh = img.naturalHeight || 120;
-        layer.textContent = "";
-        f.boxes.forEach(function (bx) {
-          layer.appendChild(el("div", { className: "box", title: bx[4] + " " + bx[5],
-            style: "left:" + (bx[0] / ww * 100) + "%;top:" + (bx[1] / hh * 100) + "%;width:" + ((bx[2] - bx[0]) / ww * 100) +
-              "%;height:" + ((bx[3] - bx[1]) / hh * 100) + "%" }, [el("span", { text: bx[4] + " " + (bx[5] === null ? "" : bx[5]) })]));
-        });
-      };
-      if (img.complete && img.naturalHeight) place(); else img.onload = place;
-    }
-    var at = vt.ticks[i];
-    this.frameNote.textContent = (at === n ? "frame of this tick" : "frame of tick " + at) + ", " + f.boxes.length + " detection" + (f.boxes.length === 1 ? "" : "s");
-  };
-
-  // -- node details -------------------------------------------------------------------------------
-  Viewer.prototype.select = function (id) {
-    if (this.selected !== null && this.rows[this.selected]) this.rows[this.selected].classList.remove("selected");
-    this.selected = id;
-    this.rows[id].classList.add("selected");
-    this._renderDetails();
-  };
-
-  /** Scroll the tree (only the tree) so node `id` is in the middle of it. */
-  Viewer.prototype.reveal = function (id) {
-    var row = this.rows[id], box = this.treeBox;
-    if (!row) return;
-    for (var li = this.items[id].parentNode; li && li !== box; li = li.parentNode) {
-      if (li.classList && li.classList.contains("tn")) li.classList.remove("collapsed");
-    }
-    box.scrollTop = row.offsetTop - box.offsetTop - box.clientHeight / 2;
-  };
-
-  Viewer.prototype._renderDetails = function () {
-    var self = this, id = this.selected, n = this.nodes[id], box = this.details;
-    if (!n) return;
-    var rec = this.ticks[this.current];
-    var code = rec ? (rec.status || "").charAt(id) || "." : ".";
-    box.textContent = "";
-    box.appendChild(el("h3", {}, [el("span", { className: "kind mono", text: (KIND_SYMBOLS[n.kind] || "") + " " }), n.name]));
-    var dl = el("dl");
-    function item(k, v) { dl.appendChild(el("dt", { text: k })); dl.appendChild(el("dd", {}, [v])); }
-    item("type", n.type || "-");
-    item("class", n.class || "-");
-    item("status at this tick", el("span", { className: "chip st-" + STATUS_NAMES[code], text: STATUS_NAMES[code] }));
-    item("ran", this.ranCount[id] + " of " + this.ticks.length + " ticks");
-    item("source", n.source ? n.source[0] + ":" + n.source[1] + ":" + n.source[2] : "(built in Python)");
-    box.appendChild(dl);
-    var version = this.header.version || 1;
-    if (n.params && Object.keys(n.params).length) {
-      var pt = el("table", { className: "kv" });
-      Object.keys(n.params).forEach(function (k) { pt.appendChild(el("tr", {}, [el("td", { className: "mono", text: k }), el("td", { className: "mono", text: formatValue(n.params[k]) })])); });
-      box.appendChild(el("h4", { text: "params" })); box.appendChild(pt);
-    } else if (version < 2) {
-      box.appendChild(el("p", { className: "muted", text: "Params and keys are not stored in a version 1 snapshot." }));
-    }
-    [["reads", n.reads], ["writes", n.writes]].forEach(function (pair) {
-      if (!pair[1] || !pair[1].length) return;
-      var ul = el("ul", { className: "keys-list" });
-      pair[1].forEach(function (k) {
-        ul.appendChild(el("li", {}, [el("a", { href: "#", className: "mono", text: k, onclick: function (ev) { ev.preventDefault(); self.showKey(k); } }),
-          el("span", { className: "muted", text: " = " + clip(formatValue(self.valueAt(k, self.current)), 80) })]));
-      });
-      box.appendChild(el("h4", { text: pair[0] })); box.appendChild(ul);
-    });
-    var src = n.source && this.header.sources && this.header.sources[n.source[0]];
-    if (src) {
-      var lines = src.split("\n"), L = n.source[1], pre = el("pre", { className: "src" });
-      for (var i = Math.max(1, L - 3); i <= Math.min(lines.length, L + 3); i++) {
-        pre.appendChild(el("span", { className: i === L ? "hl" : null, text: String(i).padStart(4) + "  " + lines[i - 1] + "\n" }));
-      }
-      box.appendChild(el("h4", { text: "in " + n.source[0] })); box.appendChild(pre);
-    }
-  };
-
-  /** Scroll the blackboard to `key` and flash its row. */
-  Viewer.prototype.showKey = function (key) {
-    this.bbFilter.value = "";
-    this._renderBlackboard(this.current, true);
-    var row = this._bbRows[key];
-    if (!row) return;
-    row.tr.scrollIntoView({ block: "center" });
-    row.tr.classList.add("flash");
-    setTimeout(function () { row.tr.classList.remove("flash"); }, 1200);
-  };
-
   // -- the timeline ---------------------------------------------------------------------------------
   Viewer.prototype._drawTimeline = function () {
     var self = this, n = this.ticks.length;
@@ -851,13 +429,11 @@
         onclick: function (ev) { ev.stopPropagation(); self.renderTick(m.tick); } }));
     });
   };
-
   /** The markers whose kind is shown, by tick. */
   Viewer.prototype.visibleMarkers = function () {
     var hidden = this.hiddenKinds;
     return this.markers.filter(function (m) { return !hidden[m.kind]; }).sort(function (a, b) { return a.tick - b.tick; });
   };
-
   /** Go to the next (dir 1) or previous (dir -1) marker's tick. */
   Viewer.prototype.jumpMarker = function (dir) {
     var ms = this.visibleMarkers(), cur = this.current, target = null;
@@ -868,7 +444,6 @@
     if (target !== null) this.renderTick(target);
     return target;
   };
-
   Viewer.prototype._keys = function () {
     var self = this;
     document.addEventListener("keydown", function (ev) {
@@ -890,7 +465,6 @@
       if (handled) ev.preventDefault();
     });
   };
-
   /** Build the page from the page data: a viewer, every tick appended, the first one shown. */
   function boot(root, data) {
     var viewer = new Viewer(root, data);
@@ -901,6 +475,14 @@
     document.body.setAttribute("data-ready", "1");
     return viewer;
   }
-
-  window.ConsistNavViewer = { Viewer: Viewer, boot: boot, formatValue: formatValue, STATUS_NAMES: STATUS_NAMES };
+  window.ConsistNavViewer = {
+    Viewer: Viewer, boot: boot, formatValue: formatValue, STATUS_NAMES: STATUS_NAMES,
+    // shared with panels.js and map.js, which add the panels' and the map's methods to Viewer
+    util: {
+      el: el, stateClass: stateClass, json: json, isArraySummary: isArraySummary, isListSummary: isListSummary,
+      formatValue: formatValue, clip: clip, lastAtOrBefore: lastAtOrBefore, b64bytes: b64bytes, Track: Track,
+      REMOVED: REMOVED, STATUS_NAMES: STATUS_NAMES, STATUS_MARKS: STATUS_MARKS, KIND_SYMBOLS: KIND_SYMBOLS,
+      TIER_COLOURS: TIER_COLOURS, MAP_COLOURS: MAP_COLOURS, KEYFRAME_EVERY: KEYFRAME_EVERY
+    }
+  };
 })();
