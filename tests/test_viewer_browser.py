@@ -321,9 +321,12 @@ def test_the_run_index_sorts_its_episodes(open_page, tmp_path):
     steps = {"ep-a": 40, "ep-b": 25, "ep-c": 33}
     for ep, k in steps.items():
         record_harness(run / "snapshots" / f"{ep}.snap.jsonl.gz", script=lookalike_script(), max_steps=k)
-    (run / "episodes.jsonl").write_text("".join(json.dumps(
-        {"episode_id": ep, "target": "sofa", "success": ep == "ep-c", "steps": k, "final_state": "SEARCH",
-         "failure_cause": None if ep == "ep-c" else "stop_failure"}) + "\n" for ep, k in steps.items()))
+    from consistnav_bt.trials.record import EpisodeRecord
+
+    (run / "episodes.jsonl").write_text("".join(json.dumps(EpisodeRecord(
+        episode_id=ep, scene="s", scene_seed=1, target="sofa", seed=1, success=ep == "ep-c", steps=k,
+        max_steps=300, final_state="SEARCH", failure_cause="success" if ep == "ep-c" else "timeout").to_dict())
+        + "\n" for ep, k in steps.items()))
     out = tmp_path / "pages"
     assert main(["view", str(run), "-o", str(out)]) == 0
     page = open_page(out / "index.html", ready=False)

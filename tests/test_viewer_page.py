@@ -38,6 +38,14 @@ def lookalike(tmp_path_factory):
     return path, record_harness(path)
 
 
+def record(episode, target, success, steps, final_state, cause) -> dict:
+    """An episode record as the trial store writes it."""
+    from consistnav_bt.trials.record import EpisodeRecord
+
+    return EpisodeRecord(episode_id=episode, scene="s", scene_seed=1, target=target, seed=1, success=success,
+                         steps=steps, max_steps=300, final_state=final_state, failure_cause=cause).to_dict()
+
+
 def page_of(html_text: str) -> dict:
     m = re.search(r'<script type="application/json" id="viewer-data">(.*?)</script>', html_text, re.S)
     assert m, "the page holds no viewer data"
@@ -289,12 +297,9 @@ def test_view_of_a_run_writes_a_page_per_snapshot_and_an_index(tmp_path, capsys)
     record_harness(run / "snapshots" / "ep-b.snap.jsonl.gz", script=lookalike_script(objects=[]), max_steps=30)
     (run / "snapshots" / "ep-c.snap.jsonl.gz").write_bytes(b"not a snapshot")
     records = [
-        {"episode_id": "ep-a", "target": "sofa", "success": True, "steps": len(a.ticks),
-         "final_state": "SUCCESS", "failure_cause": None},
-        {"episode_id": "ep-b", "target": "sofa", "success": False, "steps": 30,
-         "final_state": "SEARCH", "failure_cause": "exploration_failure"},
-        {"episode_id": "ep-d", "target": "chair", "success": True, "steps": 12,
-         "final_state": "SUCCESS", "failure_cause": None},
+        record("ep-a", "sofa", True, len(a.ticks), "SUCCESS", "success"),
+        record("ep-b", "sofa", False, 30, "SEARCH", "frontier_exhaustion"),
+        record("ep-d", "chair", True, 12, "SUCCESS", "success"),
     ]
     (run / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     out = tmp_path / "pages"
@@ -305,7 +310,7 @@ def test_view_of_a_run_writes_a_page_per_snapshot_and_an_index(tmp_path, capsys)
     index = (out / "index.html").read_text()
     rows = re.findall(r"<tr>(.*?)</tr>", index.split("<tbody>")[1], re.S)
     assert len(rows) == 4  # three records (one without a snapshot) and the unreadable one
-    assert '<a href="ep-a.html">ep-a</a>' in rows[0] and "exploration_failure" in rows[1]
+    assert '<a href="ep-a.html">ep-a</a>' in rows[0] and "frontier_exhaustion" in rows[1]
     assert "no snapshot" in rows[2] and "not-a-snapshot" in rows[3]
     assert page_of((out / "ep-b.html").read_text())["ticks"][-1]["tick"] == 29
     # a run without snapshots is one error line
@@ -313,6 +318,18 @@ def test_view_of_a_run_writes_a_page_per_snapshot_and_an_index(tmp_path, capsys)
     empty.mkdir()
     assert main(["view", str(empty), "-o", str(tmp_path / "p2")]) == 1
     assert "error[no-snapshots]" in capsys.readouterr().err
+
+
+def test_a_run_whose_records_are_refused_still_gets_its_pages(tmp_path, capsys):
+    run = tmp_path / "run"
+    (run / "snapshots").mkdir(parents=True)
+    record_harness(run / "snapshots" / "ep-a.snap.jsonl.gz", max_steps=10)
+    (run / "episodes.jsonl").write_text('{"episode_id": "ep-a"}\n{"episode_id": "ep-b"}\n')
+    out = tmp_path / "pages"
+    assert main(["view", str(run), "-o", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len([e for e in err if "episodes.jsonl" in e and "error[" in e]) == 1
+    assert sorted(p.name for p in out.iterdir()) == ["ep-a.html", "index.html"]
 
 
 def test_trial_frames_needs_snapshots(tmp_path, capsys):

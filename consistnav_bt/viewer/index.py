@@ -8,7 +8,9 @@ success, failure cause, steps, final state and a link to its page. Click a colum
 sort by it. Like the episode pages the index is one self-contained file.
 
 A snapshot that is damaged gives a page with its banner (and one warning line); one that
-cannot be read at all is listed as unreadable, with its one-line error, and gets no page.
+cannot be read at all is listed as unreadable, with its one-line error, and gets no page. An
+``episodes.jsonl`` the trial store refuses is reported (its one-line error) and the index
+lists the snapshots without the records' columns.
 """
 
 from __future__ import annotations
@@ -77,7 +79,11 @@ def build_run(run_dir: str | os.PathLike, out_dir: str | os.PathLike, when: str 
     """Write the pages and the index of ``run_dir`` into ``out_dir``; the index's rows."""
     run = Path(run_dir)
     files = snapshot_files(run)
-    records = dedupe(read_jsonl(run / EPISODES_FILE))
+    try:
+        records = dedupe(read_jsonl(run / EPISODES_FILE))
+    except InputError as exc:  # the pages do not need the records: list the snapshots alone
+        warn(str(exc))
+        records = []
     if not files:
         raise InputError(f"{run} holds no snapshots (no snapshots/*{SNAPSHOT_SUFFIX}); run the trial "
                          "with --snapshots all (add --frames for camera frames and the map)",
