@@ -281,6 +281,27 @@ def test_a_truncated_snapshot_shows_the_banner_and_the_ticks_it_holds(open_page,
     assert not whole.locator("#banner").is_visible()
 
 
+def test_a_snapshot_cut_before_its_first_tick_still_opens(open_page, lookalike, tmp_path):
+    _, snap = lookalike
+    with open(snap.path, "rb") as f:
+        raw = f.read()
+    import zlib
+
+    first = zlib.decompressobj(31)
+    first.decompress(raw)
+    header_only = raw[: len(raw) - len(first.unused_data)]  # the header's gzip member alone
+    cut = tmp_path / "header.snap.jsonl.gz"
+    cut.write_bytes(header_only)
+    html = tmp_path / "header.html"
+    assert main(["view", str(cut), "-o", str(html)]) == 0
+    page = open_page(html)
+    assert "read no ticks" in page.locator("#banner").inner_text()
+    assert page.locator("#tree .row").count() == len(snap.nodes)
+    assert page.evaluate("viewer.current") == -1
+    page.keyboard.press("ArrowRight")  # nothing to step to, and no error
+    assert page.evaluate("viewer.current") == -1
+
+
 def test_a_page_without_frames_says_so_and_fetches_nothing(open_page, tmp_path):
     snap = record_harness(tmp_path / "plain.snap.jsonl.gz", frames=False, max_steps=20)
     html = tmp_path / "plain.html"
