@@ -341,3 +341,15 @@
 - file: records/run_json_tree_not_a_string
   argv: [report, "{file}", -o, "{tmp}/r"]
   expect: bad-run
+- file: snapshots/view_version_3.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-version
+- file: snapshots/view_version_string.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-version
+- file: snapshots/view_recording_not_object.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-header
+- file: snapshots/view_params_not_object.snap.jsonl.gz
+  argv: [view, "{file}", -o, "{tmp}/page.html"]
+  expect: snapshot-header
