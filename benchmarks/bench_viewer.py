@@ -41,7 +41,7 @@ TREE = ROOT / "trees" / "consistnav.yaml"
 
 def absent_targets(scene) -> list[str]:
     """Categories the detector knows that ``scene`` holds no object of."""
-    from consistnav_bt.sim.objects import CATEGORIES
+    from consistnav_bt.task import CATEGORIES
 
     present = {o.category for o in scene.objects}
     return [c for c in CATEGORIES if c not in present]
@@ -50,10 +50,10 @@ def absent_targets(scene) -> list[str]:
 def record_long_episode(path: Path, steps: int, seeds=range(1, 9)) -> dict:
     """Record the first (scene, absent target) episode that runs ``steps`` ticks; its facts."""
     from consistnav_bt.debug.recorder import SnapshotRecorder
-    from consistnav_bt.loop import run_episode
-    from consistnav_bt.navstack import NavigationStack
+    from consistnav_bt.engine.loop import run_episode
+    from consistnav_bt.stack.navigation import NavigationStack
     from consistnav_bt.sim.generator import generate
-    from consistnav_bt.sim.types import CameraSpec
+    from consistnav_bt.interfaces import CameraSpec
     from consistnav_bt.sim.world import PyBulletWorld
     from consistnav_bt.tree import compile_file
 

@@ -232,7 +232,7 @@ def test_the_candidate_table_sorts_and_a_node_shows_its_params_and_keys(open_pag
 def test_the_candidate_table_is_the_memory_at_each_tick(open_page, tmp_path):
     """A crowded memory (about 80 candidates, a few rows changing a tick): the page folds the
     recorded rows into the same table as the snapshot's reader, and shows every row."""
-    from consistnav_bt.harness import crowded_script
+    from consistnav_bt.stack.harness import crowded_script
 
     snap = record_harness(tmp_path / "crowded.snap.jsonl.gz", script=crowded_script(60), max_steps=40)
     html = tmp_path / "crowded.html"

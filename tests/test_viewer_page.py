@@ -16,16 +16,16 @@ import cv2
 import numpy as np
 import pytest
 
-from consistnav_bt import blackboard
+from consistnav_bt.engine import blackboard
 from consistnav_bt.cli import main
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug import frames
 from consistnav_bt.debug.expressions import matching_ticks
 from consistnav_bt.debug.reader import read_snapshot
 from consistnav_bt.debug.summary import summarise
-from consistnav_bt.harness import Harness, crowded_script
-from consistnav_bt.mapping.occupancy import OccupancyMap
-from consistnav_bt.sim.types import CameraSpec
+from consistnav_bt.stack.harness import Harness, crowded_script
+from consistnav_bt.stack.mapping.occupancy import OccupancyMap
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.viewer.page import page_data
 from viewer_snapshots import ROOT, lookalike_script, record_harness, transitions
 

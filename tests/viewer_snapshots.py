@@ -13,7 +13,7 @@ from pathlib import Path
 
 from consistnav_bt.debug.reader import Snapshot, read_snapshot
 from consistnav_bt.debug.recorder import SnapshotRecorder
-from consistnav_bt.harness import Harness, Script, ScriptedObject
+from consistnav_bt.stack.harness import Harness, Script, ScriptedObject
 
 ROOT = Path(__file__).resolve().parents[1]
 TREE = ROOT / "trees" / "consistnav.yaml"
@@ -42,10 +42,10 @@ def record_harness(path: Path, script: Script | None = None, frames: bool = True
 def record_episode(path: Path, steps: int = 30, seed: int = 1, target: str = "toilet",
                    on_tick=None) -> Snapshot:
     """Record ``steps`` ticks of a real pybullet episode at the frames level."""
-    from consistnav_bt.loop import run_episode
-    from consistnav_bt.navstack import NavigationStack
+    from consistnav_bt.engine.loop import run_episode
+    from consistnav_bt.stack.navigation import NavigationStack
     from consistnav_bt.sim.generator import generate
-    from consistnav_bt.sim.types import CameraSpec
+    from consistnav_bt.interfaces import CameraSpec
     from consistnav_bt.sim.world import PyBulletWorld
     from consistnav_bt.tree import compile_file
 

@@ -28,7 +28,7 @@ The camera frame
     ``boxes`` are ``/perception/detections``' pixel boxes scaled to that size.
 
 The map
-    ``/map/occupancy`` (an :class:`~consistnav_bt.mapping.occupancy.OccupancyMap`) reduced
+    ``/map/occupancy`` (an :class:`~consistnav_bt.stack.mapping.occupancy.OccupancyMap`) reduced
     to cells of :data:`MAP_CELL_M` metres (0.1 m: 2 x 2 cells of the 0.05 m grid), each one of
     :data:`UNKNOWN` (0), :data:`FREE` (1, explored and not occupied) or :data:`OCCUPIED` (2,
     any fine cell occupied). ``grid`` gives the reduced grid's world origin (the corner of
@@ -158,7 +158,7 @@ _NUMERIC = ("c_hat", "s", "m_plus", "m_minus", "n", "iota_bar", "pi", "f", "u", 
 
 def candidate_arrays(pcm: Any) -> tuple[np.ndarray, np.ndarray] | None:
     """``(numbers, tiers)`` of every candidate of a
-    :class:`~consistnav_bt.memory.CandidateMemory`: an ``n x 15`` float matrix of
+    :class:`~consistnav_bt.algo.memory.CandidateMemory`: an ``n x 15`` float matrix of
     :data:`CANDIDATE_COLUMNS` but ``tier`` (rounded to 3 decimals; NaN for no docking point)
     and the tiers (0 low, 1 medium, 2 high). None for anything else."""
     try:
@@ -168,7 +168,7 @@ def candidate_arrays(pcm: Any) -> tuple[np.ndarray, np.ndarray] | None:
         dock = np.asarray(pcm.dock, dtype=float).reshape(-1, 2)[:n]
     except (AttributeError, TypeError, ValueError):
         return None
-    from consistnav_bt.memory import confidence_tier
+    from consistnav_bt.algo.memory import confidence_tier
 
     numbers = np.column_stack([np.arange(n, dtype=float), mu[:, 0], mu[:, 1], *fields, dock[:, 0], dock[:, 1]])
     tiers = np.asarray(confidence_tier(fields[0]), dtype=np.int64).reshape(-1)
@@ -177,7 +177,7 @@ def candidate_arrays(pcm: Any) -> tuple[np.ndarray, np.ndarray] | None:
 
 def candidate_rows(numbers: np.ndarray, tiers: np.ndarray, index: Any = None) -> list[list[Any]]:
     """Rows of :data:`CANDIDATE_COLUMNS` for the candidates ``index`` (default: all)."""
-    from consistnav_bt.memory import TIER_NAMES
+    from consistnav_bt.algo.memory import TIER_NAMES
 
     idx = np.arange(len(numbers)) if index is None else np.asarray(index, dtype=np.int64)
     rows = []
@@ -189,7 +189,7 @@ def candidate_rows(numbers: np.ndarray, tiers: np.ndarray, index: Any = None) ->
 
 
 def candidate_table(pcm: Any) -> dict[str, Any] | None:
-    """Every candidate of a :class:`~consistnav_bt.memory.CandidateMemory` as a table
+    """Every candidate of a :class:`~consistnav_bt.algo.memory.CandidateMemory` as a table
     (:data:`CANDIDATE_COLUMNS`, rows by id); None for anything else."""
     got = candidate_arrays(pcm)
     if got is None:
