@@ -38,7 +38,7 @@ from py_trees.common import OneShotPolicy, ParallelPolicy
 
 from consistnav_bt import states
 from consistnav_bt.behaviour import Param, ParamError
-from consistnav_bt.tree import builtins
+from consistnav_bt.tree import builtins, controls
 from consistnav_bt.tree.diagnostics import COMMAND_LINE, Diagnostics, TreeError, did_you_mean
 from consistnav_bt.tree.graph import Branch, EdgeOrigin, FORCED, TRANSITION, StateGraph, analyse
 from consistnav_bt.tree.registry import PARAM_NAME, Registry, display_path, load_registry
@@ -60,7 +60,8 @@ REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_]*)$")
 #: Compiling stops adding nodes past this many (a guard against alias or subtree blow-ups).
 MAX_NODES = 20000
 
-COMPOSITES = ("sequence", "selector", "parallel")
+#: py_trees' composites, then the BT.CPP/Nav2 controls of :mod:`consistnav_bt.tree.controls`.
+COMPOSITES = ("sequence", "selector", "parallel", *controls.CONTROLS)
 PARALLEL_POLICIES = {"success_on_all": ParallelPolicy.SuccessOnAll,
                      "success_on_one": ParallelPolicy.SuccessOnOne}
 COMPOSITE_SETTINGS: dict[str, dict[str, Param]] = {
@@ -70,6 +71,7 @@ COMPOSITE_SETTINGS: dict[str, dict[str, Param]] = {
                                               "re-tick from the first child (false)")},
     "parallel": {"policy": Param(str, "success_on_all", "SUCCESS when all children succeed, "
                                  "or when one does", choices=tuple(PARALLEL_POLICIES))},
+    **{kw: c.params for kw, c in controls.CONTROLS.items()},
 }
 
 
@@ -115,6 +117,9 @@ DECORATORS: dict[str, DecoratorType] = {d.keyword: d for d in (
                   {"policy": Param(str, "on_completion", "on_completion or on_successful_completion",
                                    choices=tuple(ONE_SHOT_POLICIES))}),
 )}
+
+DECORATORS.update({kw: DecoratorType(kw, cls, desc, params, required)
+                   for kw, (cls, desc, params, required) in controls.DECORATORS.items()})
 
 #: Every lower-case keyword of the format.
 KEYWORDS = (*COMPOSITES, *DECORATORS, "subtree", "state", "transition")
@@ -802,7 +807,8 @@ class _Compiler:
 
     def _composite(self, kw: str, key: Scalar, value: Value, scope: _Scope, ctx: _Ctx) -> _Built | None:
         settings = COMPOSITE_SETTINGS[kw]
-        default_name = kw.capitalize()
+        control = controls.CONTROLS.get(kw)
+        default_name = control.cls.__name__ if control else kw.capitalize()
         if isinstance(value, Seq):
             cfg, children_v = Map([], key.line, key.col), value
         elif isinstance(value, Map):
@@ -834,7 +840,13 @@ class _Compiler:
         if kw == "selector":
             self._duplicate_states(children_v, children, scope)
         nodes = [c.node for c in children]
-        if kw == "parallel":
+        if control is not None:
+            problem = control.count_problem(len(nodes))
+            if problem:
+                self._err(scope, children_v, "bad-structure", problem)
+                return None
+            node = control.build(name, nodes, values)
+        elif kw == "parallel":
             node = py_trees.composites.Parallel(name=name, policy=PARALLEL_POLICIES[values["policy"]](),
                                                 children=nodes)
         elif kw == "selector":

@@ -49,6 +49,7 @@ from py_trees.common import ComparisonExpression, Status
 
 from consistnav_bt import blackboard, paths, states
 from consistnav_bt.behaviour import Leaf, Param
+from consistnav_bt.tree import controls
 from consistnav_bt.tree.diagnostics import Diagnostic
 
 #: Type names are CamelCase (composite and decorator keywords are lower-case).
@@ -194,11 +195,15 @@ def load_registry(extra_dirs: Iterable[str | os.PathLike] | None = None, *,
     Args:
         extra_dirs: more ``behaviours`` folders, searched after the built-in ones.
         builtin: also load the built-in folder(s) of :func:`consistnav_bt.paths.search_path`
-            (the checkout's or wheel's ``behaviours/``, then the user's home). Tests of the
-            engine itself pass ``False`` so that they depend on no project leaf.
+            (the checkout's or wheel's ``behaviours/``, then the user's home), and the
+            engine's ``Placeholder`` leaf. Tests of the engine itself pass ``False`` so that
+            they depend on no project leaf.
         classes: more :class:`Leaf` subclasses to register directly (tests).
     """
     reg = Registry.standard()
+    if builtin:  # the engine's stand-in leaf, Placeholder (consistnav_bt.tree.controls)
+        for cls in controls.LEAVES:
+            reg.add(leaf_type_of(cls, controls.__name__, 0))
     folders: list[Path] = list(paths.search_path("behaviours")) if builtin else []
     folders += [Path(d) for d in (extra_dirs or ())]
     seen: set[Path] = set()

@@ -18,6 +18,7 @@ from typing import Any
 from consistnav_bt import states
 from consistnav_bt.behaviour import Param
 from consistnav_bt.tree.compiler import COMPOSITE_SETTINGS, DECORATORS, REF, TREE_NAME
+from consistnav_bt.tree.controls import CONTROLS
 from consistnav_bt.tree.registry import Registry
 
 DIALECT = "https://json-schema.org/draft/2020-12/schema"
@@ -92,9 +93,17 @@ def build_schema(registry: Registry) -> dict[str, Any]:
     children = {"type": "array", "items": {"$ref": "#/$defs/node"}, "minItems": 1,
                 "description": "the children, in tick order"}
     for kw, params in COMPOSITE_SETTINGS.items():
-        node_forms.append(_one_key(kw, {"anyOf": [children, _settings(params, {"children": children},
-                                                                      ["children"])]},
-                                   f"{kw} composite (py_trees.composites.{kw.capitalize()})"))
+        control = CONTROLS.get(kw)
+        kids = dict(children)
+        if control is not None:
+            lo, hi = control.children
+            kids["minItems"] = lo
+            if hi is not None:
+                kids["maxItems"] = hi
+        about = (f"{kw}: {control.description}" if control is not None
+                 else f"{kw} composite (py_trees.composites.{kw.capitalize()})")
+        node_forms.append(_one_key(kw, {"anyOf": [kids, _settings(params, {"children": kids},
+                                                                  ["children"])]}, about))
     for kw, d in DECORATORS.items():
         cfg = _settings(d.params, {"child": {"$ref": "#/$defs/node"}}, ["child", *sorted(d.required)])
         forms = [cfg] if d.required else [{"$ref": "#/$defs/node"}, cfg]
