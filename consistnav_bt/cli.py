@@ -25,6 +25,7 @@ from consistnav_bt.errors import ConsistNavError, InputError
 SUBCOMMAND_MODULES = (
     "consistnav_bt.tree.cli",
     "consistnav_bt.debug.cli",
+    "consistnav_bt.interop.cli",
     "consistnav_bt.sim.cli",
     "consistnav_bt.trials.cli",
     "consistnav_bt.demo",
