@@ -49,20 +49,23 @@ def leaf(name: str, *statuses: str, then: str = "SUCCESS") -> str:
 
 
 def test_sequence_with_memory_resumes_at_the_child_that_failed():
-    tree = f"sequence_with_memory: [{leaf('a')}, {leaf('b', 'FAILURE')}, {leaf('c')}]"
-    assert run(tree, 2) == [
-        ("FAILURE", [("a", "SUCCESS"), ("b", "FAILURE")]),
-        ("SUCCESS", [("b", "SUCCESS"), ("c", "SUCCESS")]),          # a is not ticked again
+    tree = f"sequence_with_memory: [{leaf('a', 'RUNNING')}, {leaf('b', 'RUNNING', 'FAILURE')}, {leaf('c')}]"
+    assert run(tree, 6) == [
+        ("RUNNING", [("a", "RUNNING")]),
+        ("RUNNING", [("a", "SUCCESS"), ("b", "RUNNING")]),   # a finished after running: go on
+        ("FAILURE", [("b", "FAILURE")]),
+        ("RUNNING", [("b", "SUCCESS")]),                     # resumes at b: a is not ticked again;
+        ("SUCCESS", [("c", "SUCCESS")]),                     # b succeeded at once: c next tick
+        ("RUNNING", [("a", "SUCCESS")]),                     # starts over after its SUCCESS
     ]
     plain = f"sequence: {{memory: true, children: [{leaf('a')}, {leaf('b', 'FAILURE')}, {leaf('c')}]}}"
-    assert run(plain, 2)[1][1][0] == ("a", "SUCCESS")               # a memory sequence starts over
+    assert run(plain, 2)[1][1][0] == ("a", "SUCCESS")        # a memory sequence starts over
 
 
-def test_sequence_with_memory_starts_over_after_success():
-    tree = f"sequence_with_memory: [{leaf('a')}, {leaf('b', 'RUNNING')}]"
-    assert run(tree, 3) == [("RUNNING", [("a", "SUCCESS"), ("b", "RUNNING")]),
-                            ("SUCCESS", [("b", "SUCCESS")]),
-                            ("SUCCESS", [("a", "SUCCESS"), ("b", "SUCCESS")])]
+def test_sequence_with_memory_yields_after_a_child_that_succeeded_at_once():
+    tree = f"sequence_with_memory: [{leaf('a')}, {leaf('b')}, {leaf('c')}]"
+    assert run(tree, 3) == [("RUNNING", [("a", "SUCCESS")]), ("RUNNING", [("b", "SUCCESS")]),
+                            ("SUCCESS", [("c", "SUCCESS")])]
 
 
 def test_pipeline_sequence_reticks_earlier_children_while_a_later_one_runs():

@@ -5,7 +5,10 @@ A tree names them like the py_trees composites and decorators, by lower-case key
 ``sequence_with_memory: [A, B, C]``
     BT.CPP's ``SequenceWithMemory``: like ``sequence: {memory: true}``, except that after a
     child FAILS the next tick resumes *at that child* instead of starting over (only a
-    SUCCESS of the whole sequence starts it over).
+    SUCCESS of the whole sequence starts it over). And, as BT.CPP 4.8.2 does (it "returns
+    the execution flow" so the sequence can be interrupted), a child that succeeds on the
+    tick it started returns RUNNING for the sequence when children remain: the next child
+    runs on the next tick.
 ``pipeline_sequence: [A, B, C]``
     Nav2's ``PipelineSequence``: every tick re-ticks the children from the first, as far as
     the one furthest along that is RUNNING; a child RUNNING before it does not stop the
@@ -73,6 +76,8 @@ class SequenceWithMemory(py_trees.composites.Composite):
     ``sequence: {memory: true}`` starts over from the first child after a FAILURE; this one
     does not: the children before the failed one have succeeded and are not ticked again
     until the whole sequence succeeds. A halt keeps the position too (as BT.CPP's does).
+    A child that succeeds on its first tick yields RUNNING when children remain (BT.CPP
+    4.8.2, measured in tests/test_interop_parity.py).
     """
 
     def __init__(self, name: str = "SequenceWithMemory", children=None):
@@ -86,6 +91,7 @@ class SequenceWithMemory(py_trees.composites.Composite):
         while self.index < len(self.children):
             child = self.children[self.index]
             self.current_child = child
+            fresh = child.status != Status.RUNNING   # BT.CPP: the child was IDLE
             yield from child.tick()
             if child.status == Status.RUNNING:
                 self.status = Status.RUNNING
@@ -96,6 +102,10 @@ class SequenceWithMemory(py_trees.composites.Composite):
                 yield self
                 return
             self.index += 1
+            if fresh and self.index < len(self.children):
+                self.status = Status.RUNNING
+                yield self
+                return
         self.index = 0
         self.stop(Status.SUCCESS)
         yield self
