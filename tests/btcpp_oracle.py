@@ -174,10 +174,11 @@ def run(xml_text: str, ticks: int, scripts=None, extra=None) -> tuple[list, list
 def btlog_of(xml_text: str, ticks: int, scripts=None) -> bytes:
     """What BT.CPP's FileLogger writes for ``ticks`` ticks of a document (stubs as in :func:`run`).
 
-    behaviortreepy's FileLogger writes its transitions from a thread and only finishes when
-    the process ends (deleting it from Python does not), so the reference runs in a child
-    process and the file is read once that process has exited: complete, without waiting
-    on a clock.
+    behaviortreepy's FileLogger writes its transitions from a thread, and deleting it from
+    Python does not finish it. So the reference runs in a child process that also counts
+    the transitions synchronously (a BT.CPP Groot2Publisher recording them, asked over
+    loopback) and waits until the file holds that many records: complete, without relying
+    on how long the writer thread takes.
     """
     require()
     work = Path(tempfile.mkdtemp())
@@ -186,19 +187,67 @@ def btlog_of(xml_text: str, ticks: int, scripts=None) -> bytes:
     out = work / "reference.btlog"
     proc = subprocess.run([sys.executable, __file__, "--btlog", str(work / "tree.xml"),
                            str(work / "scripts.json"), str(ticks), str(out)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return out.read_bytes()
 
 
+def free_port() -> int:
+    """A port P such that P and P + 1 are free on loopback (Groot2 uses both)."""
+    import random
+    import socket
+    for _ in range(200):
+        port = random.randint(20000, 60000)
+        try:
+            for p in (port, port + 1):
+                with socket.socket() as s:
+                    s.bind(("127.0.0.1", p))
+            return port
+        except OSError:
+            continue
+    raise RuntimeError("no free pair of ports")
+
+
+def ask(port: int, kind: str, extra: bytes | None = None, request_id: int = 77) -> list[bytes]:
+    """One Groot2 request over loopback: the reply's parts."""
+    import zmq
+    ctx = zmq.Context.instance()
+    s = ctx.socket(zmq.REQ)
+    s.setsockopt(zmq.RCVTIMEO, 20000)
+    s.setsockopt(zmq.LINGER, 0)
+    s.connect(f"tcp://127.0.0.1:{port}")
+    try:
+        s.send_multipart([struct.pack("<BBI", 2, ord(kind), request_id)] + ([extra] if extra is not None else []))
+        return s.recv_multipart()
+    finally:
+        s.close()
+
+
 def _write_btlog(xml_path: str, scripts_path: str, ticks: str, out: str) -> None:
+    import time
     stubs = Stubs(json.loads(Path(scripts_path).read_text()))
     tree = load(Path(xml_path).read_text(), stubs)
     logger = bt.FileLogger(tree, out)
+    port = free_port()
+    counter = bt.Groot2Publisher(tree, port)
+    ask(port, "r", b"start")
     for i in range(int(ticks)):
         stubs.tick = i
         tree.tick_exactly_once()
-    logger.flush()  # the rest is written when this process exits
+    (head, body) = ask(port, "t")
+    expected = len(body) // 9
+    assert expected < 1000, "more transitions than the Groot2 recording keeps"
+    size = None
+    for _ in range(60000):  # until the writer thread has written them all
+        logger.flush()
+        data = Path(out).read_bytes()
+        (n,) = struct.unpack_from("<i", data, 19)
+        size = (len(data) - 19 - 4 - n - 8) // 9
+        if size >= expected:
+            break
+        time.sleep(0.001)
+    assert size == expected, (size, expected)
+    del counter
 
 
 def builtin_models() -> dict:
@@ -254,6 +303,7 @@ def normalize(runtime_xml: str) -> str:
             custom.add(m.get("ID"))
             for p in list(m):
                 m.remove(p)
+            m.text = None
     for tree in root.iter("BehaviorTree"):
         for e in tree.iter():
             if e.tag == "BehaviorTree":
