@@ -447,3 +447,14 @@ def test_import_command_main_option_picks_the_tree(tmp_path):
                                   '<BehaviorTree ID="B"><AlwaysFailure/></BehaviorTree></root>')
     assert main(["import", str(p), "-o", str(tmp_path / "b.yaml"), "--main", "B"]) == 0
     assert compile_file(tmp_path / "b.yaml").root.node_type == "Failure"
+
+
+BAD = ROOT / "tests" / "data" / "bad_inputs" / "interop"
+#: bad inputs BT.CPP is not asked about: it recurses without end on a file that includes
+#: itself; it runs a Parallel (our no-equivalent) and a leaf its stub stands for.
+NOT_ASKED = {"include_cycle.xml", "parallel_thresholds.xml", "unknown_leaf.xml"}
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in BAD.glob("*.xml") if p.name not in NOT_ASKED))
+def test_the_bad_input_corpus_is_refused_by_bt_cpp_too(name):
+    assert not _btcpp_accepts(BAD / name)

@@ -1,10 +1,10 @@
 """XML read with the line and column of every element and attribute, as leniently as BT.CPP.
 
 BT.CPP parses with tinyxml2, which is more forgiving than an XML parser: an ``&`` that does
-not start an entity (``a & b``, ``&foo;``) is kept as the character ``&``, and a ``<`` inside
+not start an entity (``a & b``, ``&foo;``) is kept as the character ``&``, a ``<`` inside
 an attribute value is kept too (BT.CPP's own example trees write scripts such as
-``code="x < 3 && y"``). :func:`parse` reads text the way tinyxml2 does: before handing it to
-:mod:`xml.parsers.expat`, those two characters are swapped for private-use characters of the
+``code="x < 3 && y"``), and a comment may hold ``--``. :func:`parse` reads text the way tinyxml2 does: before handing it to
+:mod:`xml.parsers.expat`, those characters are swapped for private-use characters of the
 same length (so every line and column stays where it was) and swapped back in the values.
 Anything else that is not well-formed is one :class:`XmlError` at its line and column.
 
@@ -20,7 +20,7 @@ import re
 from dataclasses import dataclass, field
 from xml.parsers import expat
 
-_AMP, _LT = "\ue000", "\ue001"
+_AMP, _LT, _DASH = "\ue000", "\ue001", "\ue002"
 _ENTITY = re.compile(r"&(?:amp|lt|gt|quot|apos|#[0-9]+|#x[0-9a-fA-F]+);")
 _BACK = str.maketrans({_AMP: "&", _LT: "<"})
 
@@ -59,6 +59,10 @@ def lenient(text: str) -> str:
     while i < n:
         if text.startswith("<!--", i):
             j = text.find("-->", i + 4)
+            end = n if j < 0 else j
+            for k in range(i + 4, end):  # tinyxml2 allows "--" inside a comment, XML does not
+                if out[k] == "-" and (k + 1 == end or out[k + 1] == "-"):
+                    out[k] = _DASH
             i = n if j < 0 else j + 3
         elif text.startswith("<![CDATA[", i):
             j = text.find("]]>", i)

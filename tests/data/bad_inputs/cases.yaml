@@ -341,3 +341,47 @@
 - file: records/run_json_tree_not_a_string
   argv: [report, "{file}", -o, "{tmp}/r"]
   expect: bad-run
+
+# BT.CPP XML for `import` (consistnav_bt/interop): what BT.CPP refuses, refused at the line.
+- file: interop/lowercase_inverter.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml", --placeholders]
+  expect: unknown-node
+- file: interop/misspelled_builtin_port.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: unknown-port
+- file: interop/decorator_two_children.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: bad-structure
+- file: interop/non_numeric_count.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: port-type
+- file: interop/mismatched_tag.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: xml-syntax
+- file: interop/missing_include.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: include
+- file: interop/include_cycle.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: include
+- file: interop/unknown_subtree.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: subtree-not-found
+- file: interop/no_main_tree.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: main-tree
+- file: interop/empty_control.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: bad-structure
+- file: interop/unknown_leaf.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: unknown-node
+- file: interop/parallel_thresholds.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml", --placeholders]
+  expect: no-equivalent
+- file: interop/not_root.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: btcpp-structure
+- file: interop/leaf_with_child.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: bad-structure
