@@ -97,6 +97,22 @@ def test_status_replies_equal_bt_cpps_tick_after_tick(pair):
     assert any(code >= 10 for code in a[1][2::3])                # IDLE-from codes after completions
 
 
+def test_a_snapshot_status_string_feeds_the_publisher_like_the_statuses(pair, tmp_path):
+    ours, ct, seen, *_ = pair
+    from consistnav_bt.debug import format as fmt
+    twin = Groot2Publisher(ct, oracle.free_port(), registry=REGISTRY)
+    try:
+        nodes = tree_nodes(ct.root)
+        for _ in range(5):
+            ct.tree.tick()
+            ours.update(dict(seen.seen))
+            twin.update("".join(fmt.STATUS_CODES[seen.seen[n]] if n in seen.seen else fmt.NOT_TICKED
+                                for n in nodes))
+            assert twin.status_payload() == ours.status_payload()
+    finally:
+        twin.close()
+
+
 def test_the_tree_reply_is_bt_cpps_write_tree_to_xml(pair):
     ours, *_rest, their_port = pair
     a, b = oracle.ask(their_port, "T"), oracle.ask(ours.port, "T")

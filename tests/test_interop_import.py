@@ -452,9 +452,31 @@ def test_import_command_main_option_picks_the_tree(tmp_path):
 BAD = ROOT / "tests" / "data" / "bad_inputs" / "interop"
 #: bad inputs BT.CPP is not asked about: it recurses without end on a file that includes
 #: itself; it runs a Parallel (our no-equivalent) and a leaf its stub stands for.
-NOT_ASKED = {"include_cycle.xml", "parallel_thresholds.xml", "unknown_leaf.xml"}
+NOT_ASKED = {"include_cycle.xml", "parallel_thresholds.xml", "unknown_leaf.xml",
+             "nested_too_deep.xml"}   # our bound, not BT.CPP's
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in BAD.glob("*.xml") if p.name not in NOT_ASKED))
 def test_the_bad_input_corpus_is_refused_by_bt_cpp_too(name):
     assert not _btcpp_accepts(BAD / name)
+
+
+def test_a_doctype_is_skipped_as_tinyxml2_skips_it_so_no_entity_expands(tmp_path, registry):
+    p = _xml(tmp_path, "bomb.xml", """
+        <?xml version="1.0"?>
+        <!DOCTYPE lolz [
+          <!ENTITY lol "lol">
+          <!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+        ]>
+        <root BTCPP_format="4"><BehaviorTree ID="M"><AlwaysSuccess name="&lol2;"/></BehaviorTree></root>""")
+    _import(p, tmp_path, registry)
+    assert compile_file(tmp_path / "t.yaml", registry=registry).root.name == "&lol2;"
+
+
+def test_deep_nesting_is_one_line_at_the_place(tmp_path, registry):
+    deep = '<root BTCPP_format="4"><BehaviorTree ID="M">' + "<Inverter>\n" * 300 + "<AlwaysSuccess/>" + \
+        "</Inverter>" * 300 + "</BehaviorTree></root>"
+    p = _xml(tmp_path, "deep.xml", deep)
+    with pytest.raises(TreeError) as err:
+        _import(p, tmp_path, registry)
+    assert [(d.code, d.line) for d in err.value.diagnostics] == [("xml-too-large", 255)]  # the 257th element

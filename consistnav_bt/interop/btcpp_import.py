@@ -51,6 +51,9 @@ from consistnav_bt.tree.registry import Registry, display_path
 from consistnav_bt.tree.source import Map, Scalar, parse as parse_yaml
 
 _EXPLICIT = ("Action", "Condition", "Control", "Decorator", "SubTree")
+#: Nodes nested deeper than this are refused: each level is three levels of tree YAML, and
+#: the tree reader stops at 100 (consistnav_bt.yaml_source.MAX_DEPTH).
+MAX_TREE_DEPTH = 32
 #: BT.CPP 3 names that version 4 renamed.
 V3_ALIASES = {"SequenceStar": "SequenceWithMemory", "RetryUntilSuccesful": "RetryUntilSuccessful",
               "SubTreePlus": "SubTree"}
@@ -168,7 +171,7 @@ def read_models(path: str | os.PathLike) -> list[bm.Model]:
         raise TreeError([Diagnostic(shown, 0, 0, "file-not-found", f"cannot read the model file: "
                                                                    f"{exc.strerror or exc}")]) from None
     except XmlError as exc:
-        raise TreeError([Diagnostic(exc.file, exc.line, exc.col, "xml-syntax", exc.message)]) from None
+        raise TreeError([Diagnostic(exc.file, exc.line, exc.col, exc.code, exc.message)]) from None
     return [m for tnm in _iter(root, "TreeNodesModel") for m in _models_of(tnm)]
 
 
@@ -223,6 +226,8 @@ class Importer:
         self.converted: dict[str, Any] = {}
         self.current = ""
         self.main = main
+        self.depth = 0
+        self.too_deep = False
 
     # -- run ------------------------------------------------------------------------------------
     def run(self, path: str | os.PathLike, out: str | os.PathLike) -> ImportResult:
@@ -278,7 +283,7 @@ class Importer:
         try:
             root = parse(text, shown)
         except XmlError as exc:
-            self.diags.add(exc.file, exc.line, exc.col, "xml-syntax", exc.message)
+            self.diags.add(exc.file, exc.line, exc.col, exc.code, exc.message)
             return None
         if root.tag != "root":
             self._err(root, "btcpp-structure", f"the XML must have a root element called <root>, "
@@ -407,6 +412,19 @@ class Importer:
         return t
 
     def _node(self, e: XElem, doc: Doc) -> Any:
+        self.depth += 1
+        try:
+            if self.depth > MAX_TREE_DEPTH:
+                if not self.too_deep:
+                    self._err(e, "xml-too-large", f"nodes nested deeper than {MAX_TREE_DEPTH} levels "
+                                                  f"(the tree YAML would pass the tree reader's bound)")
+                self.too_deep = True
+                return None
+            return self._node_of(e, doc)
+        finally:
+            self.depth -= 1
+
+    def _node_of(self, e: XElem, doc: Doc) -> Any:
         if e.tag == "SubTree" or (e.tag == "SubTreePlus" and doc.version == 3):
             return self._subtree(e)
         t = self._type(e, doc)

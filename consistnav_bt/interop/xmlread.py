@@ -25,12 +25,18 @@ _ENTITY = re.compile(r"&(?:amp|lt|gt|quot|apos|#[0-9]+|#x[0-9a-fA-F]+);")
 _BACK = str.maketrans({_AMP: "&", _LT: "<"})
 
 
-class XmlError(Exception):
-    """Text that is not XML: ``file``, 1-based ``line`` and ``col``, and a message."""
+#: Bounds: a BT.CPP tree file is a few kilobytes and a dozen levels deep.
+MAX_BYTES = 8_000_000
+MAX_DEPTH = 256
 
-    def __init__(self, file: str, line: int, col: int, message: str):
+
+class XmlError(Exception):
+    """Text that is not XML: ``file``, 1-based ``line`` and ``col``, a message and a code
+    (``xml-syntax``, or ``xml-too-large`` past :data:`MAX_BYTES` or :data:`MAX_DEPTH`)."""
+
+    def __init__(self, file: str, line: int, col: int, message: str, code: str = "xml-syntax"):
         super().__init__(message)
-        self.file, self.line, self.col, self.message = file, line, col, message
+        self.file, self.line, self.col, self.message, self.code = file, line, col, message, code
 
 
 @dataclass
@@ -67,6 +73,17 @@ def lenient(text: str) -> str:
         elif text.startswith("<![CDATA[", i):
             j = text.find("]]>", i)
             i = n if j < 0 else j + 3
+        elif text.startswith("<!DOCTYPE", i):
+            # tinyxml2 skips a DOCTYPE without reading its entities: blank it (lines kept),
+            # so no entity is ever declared, let alone expanded
+            j, depth = i, 0
+            while j < n and not (text[j] == ">" and depth == 0):
+                depth += {"[": 1, "]": -1}.get(text[j], 0)
+                j += 1
+            for k in range(i, min(j + 1, n)):
+                if out[k] != "\n":
+                    out[k] = " "
+            i = j + 1
         elif text.startswith("<?", i) or text.startswith("<!", i):
             j = text.find(">", i)
             i = n if j < 0 else j + 1
@@ -96,6 +113,9 @@ def lenient(text: str) -> str:
 
 def parse(text: str, file: str) -> XElem:
     """The root element of ``text``; raises :class:`XmlError`."""
+    if len(text) > MAX_BYTES:
+        raise XmlError(file, 1, 1, f"the file is larger than {MAX_BYTES // 1_000_000} MB; a "
+                                   f"BT.CPP tree is a few kilobytes", "xml-too-large")
     masked = lenient(text)
     raw = masked.encode("utf-8")
     starts = _line_starts(raw)
@@ -117,6 +137,9 @@ def parse(text: str, file: str) -> XElem:
                 e.attr_at[name] = _line_col(raw, starts, pos + m.start() + 1)
         (stack[-1].children if stack else roots).append(e)
         stack.append(e)
+        if len(stack) > MAX_DEPTH:
+            raise XmlError(file, line, col, f"elements nested deeper than {MAX_DEPTH} levels",
+                           "xml-too-large")
 
     def end(_tag):
         stack.pop()
@@ -125,6 +148,8 @@ def parse(text: str, file: str) -> XElem:
     parser.EndElementHandler = end
     try:
         parser.Parse(raw, True)
+    except XmlError:
+        raise
     except expat.ExpatError as exc:
         line = exc.lineno
         col = _col_of(raw, starts, line, exc.offset)

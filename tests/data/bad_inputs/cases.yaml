@@ -385,3 +385,6 @@
 - file: interop/leaf_with_child.xml
   argv: [import, "{file}", -o, "{tmp}/t.yaml"]
   expect: bad-structure
+- file: interop/nested_too_deep.xml
+  argv: [import, "{file}", -o, "{tmp}/t.yaml"]
+  expect: xml-too-large
