@@ -58,14 +58,21 @@ root:
                       child: {Placeholder: {name: r1, type: Act, sequence: [FAILURE, RUNNING]}}
 """
 
+#: The same with the subtree as a child of the parallel (a SubTree carrying the parallel's flags).
+TREE_SUBTREE_IN_PARALLEL = TREE.replace(
+    "                        - Placeholder: {name: p1, type: Act, sequence: [RUNNING, SUCCESS]}\n",
+    "                        - Placeholder: {name: p1, type: Act, sequence: [RUNNING, SUCCESS]}\n"
+    "                        - subtree: sub\n")
+
 TICKS = 10
 
 
-@pytest.fixture
-def recorded(tmp_path, monkeypatch):
-    """The tree above, ticked and recorded as a snapshot: ``(compiled tree, snapshot path)``."""
+@pytest.fixture(params=[TREE, TREE_SUBTREE_IN_PARALLEL], ids=["tree", "subtree_in_parallel"])
+def recorded(request, tmp_path, monkeypatch):
+    """A tree above, ticked and recorded as a snapshot: ``(compiled tree, snapshot path)``."""
+    assert request.param.count("subtree: sub") == (1 if request.param is TREE else 2)
     (tmp_path / "sub.yaml").write_text(SUB)
-    (tmp_path / "t.yaml").write_text(TREE)
+    (tmp_path / "t.yaml").write_text(request.param)
     monkeypatch.chdir(tmp_path)
     ct = compile_file("t.yaml", registry=REGISTRY, check_state_graph=False)
     snap = tmp_path / "ep.snap.jsonl.gz"

@@ -228,6 +228,7 @@ class Importer:
         self.main = main
         self.depth = 0
         self.too_deep = False
+        self.defaults: dict[str, dict[str, Any]] = {}
 
     # -- run ------------------------------------------------------------------------------------
     def run(self, path: str | os.PathLike, out: str | os.PathLike) -> ImportResult:
@@ -242,6 +243,9 @@ class Importer:
             self.current = tid
             self.params.setdefault(tid, {})
             self.converted[tid] = self._node(bt_elem.children[0], doc) if bt_elem.children else None
+            for gate in _gates(self.converted[tid]):
+                self._err(gate.elem, "bad-structure", "InState (the gate of an exported state: branch) "
+                                                      "must be the first child of a ReactiveSequence")
         if self.diags.has_errors or main is None:
             raise TreeError(self._sorted())
         reach = self._reachable(main)
@@ -441,7 +445,7 @@ class Importer:
                 return None
         if t == "Sequence" and e.attrs.get("_parallel") in ("success_on_all", "success_on_one"):
             parallel = self._parallel(e, doc)
-            if parallel is not None:
+            if parallel is not _NOT_OURS:
                 return parallel
         builtin = bm.builtins().get(t)
         if builtin is not None:
@@ -596,7 +600,7 @@ class Importer:
         if kids is None:
             return None
         if t == "InState":
-            return {"InState": {"state": e.attrs.get("state", "SEARCH")}}
+            return _Gate({"InState": {"state": e.attrs.get("state", "SEARCH")}}, elem=e)
         if t == "Transition":
             to, reason = e.attrs.get("to"), e.attrs.get("reason", "transition")
             name = e.attrs.get("name", f"to {to}")
@@ -704,7 +708,7 @@ class Importer:
         return None
 
     def _our_leaf(self, e: XElem, t: str, lt) -> Any:
-        kids = self._children(e, None, t, "Action")
+        kids = self._children(e, None, t, "Action")  # a leaf: refused if it has children
         if kids is None:
             return None
         params = FlowMap(self._name(e, t, t))
@@ -781,21 +785,22 @@ class Importer:
     def _parallel(self, e: XElem, doc: Doc) -> Any:
         policy = e.attrs["_parallel"]
         if len(e.children) != 2 or e.children[1].tag != "Parallel" or e.children[0].tag != "Script":
-            return None
-        par = e.children[1]
-        wraps = par.children[:-1]
+            return _NOT_OURS
         chain = ("Inverter", "KeepRunningUntilFailure", "Inverter") if policy == "success_on_all" \
             else ("KeepRunningUntilFailure", "ForceSuccess")
-        kids = []
-        for w in wraps:
+        inner = []
+        for w in e.children[1].children[:-1]:
             cur = w
             for tag in chain:
                 if cur.tag != tag or len(cur.children) != 1:
-                    return None
+                    return _NOT_OURS
                 cur = cur.children[0]
-            kids.append(self._node(cur, doc))
-        if not kids or any(k is None for k in kids):
-            return None if not kids else {}
+            inner.append(cur)
+        kids = [self._node(c, doc) for c in inner]
+        if not kids:
+            return _NOT_OURS
+        if any(k is None for k in kids):
+            return None  # reported where it is
         name = e.attrs.get("name", "Sequence")
         return {"parallel": {**({} if name == "Parallel" else {"name": name}),
                              **({} if policy == "success_on_all" else {"policy": policy}),
@@ -828,7 +833,6 @@ class Importer:
                                                      f"{inc.target} -> ... -> {inc.parent}", "ID")
         if self.diags.has_errors:
             return
-        self.defaults: dict[str, dict[str, Any]] = {}
         for inc in self.includes:
             uses = self.params.get(inc.target, {})
             values = {}
@@ -929,8 +933,31 @@ def _leaf(type_name: str, params: dict) -> Any:
     return type_name if not params else {type_name: FlowMap(params)}
 
 
+_NOT_OURS = object()
+
+
+class _Gate(dict):
+    """An ``InState`` condition: it only has a meaning leading a ReactiveSequence (a state)."""
+
+    def __init__(self, value: dict, elem: XElem):
+        super().__init__(value)
+        self.elem = elem
+
+
 def _is_gate(node: Any) -> bool:
-    return isinstance(node, dict) and "InState" in node
+    return isinstance(node, _Gate)
+
+
+def _gates(node: Any):
+    """The ``InState`` nodes left where no state branch took them."""
+    if isinstance(node, _Gate):
+        yield node
+    elif isinstance(node, dict):
+        for v in node.values():
+            yield from _gates(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from _gates(v)
 
 
 # -- YAML ------------------------------------------------------------------------------------------

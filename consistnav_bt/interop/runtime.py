@@ -115,15 +115,16 @@ class Instance:
     def _element(self, r: RNode, models) -> Element:
         x = r.x
         ports = [(k, v) for k, v in x.attrs if k[:1].isalpha()]
+        conds = [(k, v) for k, v in x.attrs if k in _CONDITIONS]
+        conds.sort(key=lambda kv: _CONDITIONS.index(kv[0]))
         if x.tag == "SubTree":
-            return Element("SubTree", [("ID", x.subtree), ("_fullpath", r.path), ("_uid", str(r.uid))] + ports)
+            return Element("SubTree", [("ID", x.subtree), ("_fullpath", r.path), ("_uid", str(r.uid))]
+                           + ports + conds)
         model = models.get(x.tag)
         given = {k for k, _ in ports}
         if model is not None:  # ports not written take their defaults (BT.CPP fills them in)
             ports += [(p.name, p.default) for p in model.ports
                       if p.default is not None and p.name not in given and p.direction != "output"]
-        conds = [(k, v) for k, v in x.attrs if k in _CONDITIONS]
-        conds.sort(key=lambda kv: _CONDITIONS.index(kv[0]))
         name = x.name if x.name is not None else x.tag
         children = [] if x.tag == "SubTree" else [self._element(c, models) for c in r.children]
         return Element(x.tag, [("name", name), ("_uid", str(r.uid))] + ports + conds, children)
