@@ -21,7 +21,8 @@ import btcpp_oracle as oracle
 from consistnav_bt import blackboard
 from consistnav_bt.cli import main
 from consistnav_bt.interop import btcpp_model as bm
-from consistnav_bt.interop.btcpp_import import import_file, read_leaf_map, read_models
+from consistnav_bt.interop.btcpp_files import read_leaf_map, read_models
+from consistnav_bt.interop.btcpp_import import import_file
 from consistnav_bt.interop.xmlread import XmlError, parse
 from consistnav_bt.tree import TreeError, compile_file, load_registry
 

@@ -12,7 +12,6 @@ Exit codes: 0 ok, 1 invalid input (one line per problem, ``FILE:LINE:COL: error[
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -80,7 +79,8 @@ def cmd_export(args) -> int:
 
 
 def cmd_import(args) -> int:
-    from consistnav_bt.interop.btcpp_import import import_file, read_leaf_map, read_models
+    from consistnav_bt.interop.btcpp_files import read_leaf_map, read_models
+    from consistnav_bt.interop.btcpp_import import import_file
     registry = load_registry()
     out = check_output(args.output)
     leaf_map = read_leaf_map(args.leaf_map, registry) if args.leaf_map else None
