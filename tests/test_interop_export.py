@@ -91,6 +91,14 @@ def test_tree_nodes_model_lists_every_leaf_with_its_params_as_ports(registry):
     assert models["AntiSpin"].tag == "Action" and models["Docked"].tag == "Condition"
 
 
+@pytest.mark.parametrize("module", ["btcpp_model", "xmlwriter", "xmlread", "msgpack", "tree_yaml"])
+def test_the_examples_in_the_docstrings_hold(module):
+    import doctest
+    import importlib
+    failed, tried = doctest.testmod(importlib.import_module(f"consistnav_bt.interop.{module}"))
+    assert tried and not failed
+
+
 def test_values_convert_both_ways_exactly():
     specs = [bm.Param(float, 0.0, ""), bm.Param(int, 0, ""), bm.Param(bool, False, ""),
              bm.Param(str, "", ""), bm.Param(list, [], "", item=float), bm.Param(list, [], "", item=str),

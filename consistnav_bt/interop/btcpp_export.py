@@ -44,7 +44,7 @@ from py_trees.common import ParallelPolicy
 from consistnav_bt.interop import btcpp_model as bm
 from consistnav_bt.interop.xmlwriter import Element, comment, render
 from consistnav_bt.tree import builtins as engine_leaves
-from consistnav_bt.tree.registry import Registry
+from consistnav_bt.tree.registry import Registry, display_path
 
 #: ``view(node) -> "S" | "F" | "R" | None`` for one tick; ``view.before(node)`` the tick before.
 StatusFn = Callable[[Any], "str | None"]
@@ -115,7 +115,7 @@ def export_tree(ct, registry: Registry, *, inline: bool = False) -> XDoc:
         lt = registry.get(name)
         if name not in bm.LEAVES and name not in models and name != "Placeholder":
             models[name] = bm.model_for_leaf(name, lt.params, leaf_kind(lt))
-    return XDoc(main=ct.name, trees=trees, models=models, source=ct.path)
+    return XDoc(main=ct.name, trees=trees, models=models, source=display_path(ct.path))
 
 
 def leaf_kind(lt) -> str:
