@@ -26,6 +26,7 @@ SUBCOMMAND_MODULES = (
     "consistnav_bt.engine.tree.cli",
     "consistnav_bt.debug.cli",
     "consistnav_bt.viewer.cli",
+    "consistnav_bt.interop.cli",
     "consistnav_bt.sim.cli",
     "consistnav_bt.trials.cli",
     "consistnav_bt.demo",

@@ -22,6 +22,7 @@ import py_trees
 from py_trees.common import OneShotPolicy, ParallelPolicy
 
 from consistnav_bt.engine.behaviour import Param
+from consistnav_bt.engine.tree import controls
 
 #: The only format version.
 VERSION = 1
@@ -39,7 +40,8 @@ REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_]*)$")
 #: Compiling stops adding nodes past this many (a guard against alias or subtree blow-ups).
 MAX_NODES = 20000
 
-COMPOSITES = ("sequence", "selector", "parallel")
+#: py_trees' composites, then the BT.CPP/Nav2 controls of :mod:`consistnav_bt.engine.tree.controls`.
+COMPOSITES = ("sequence", "selector", "parallel", *controls.CONTROLS)
 PARALLEL_POLICIES = {"success_on_all": ParallelPolicy.SuccessOnAll,
                      "success_on_one": ParallelPolicy.SuccessOnOne}
 COMPOSITE_SETTINGS: dict[str, dict[str, Param]] = {
@@ -49,6 +51,7 @@ COMPOSITE_SETTINGS: dict[str, dict[str, Param]] = {
                                               "re-tick from the first child (false)")},
     "parallel": {"policy": Param(str, "success_on_all", "SUCCESS when all children succeed, "
                                  "or when one does", choices=tuple(PARALLEL_POLICIES))},
+    **{kw: c.params for kw, c in controls.CONTROLS.items()},
 }
 
 
@@ -94,6 +97,9 @@ DECORATORS: dict[str, DecoratorType] = {d.keyword: d for d in (
                   {"policy": Param(str, "on_completion", "on_completion or on_successful_completion",
                                    choices=tuple(ONE_SHOT_POLICIES))}),
 )}
+
+DECORATORS.update({kw: DecoratorType(kw, cls, desc, params, required)
+                   for kw, (cls, desc, params, required) in controls.DECORATORS.items()})
 
 #: Every lower-case keyword of the format.
 KEYWORDS = (*COMPOSITES, *DECORATORS, "subtree", "state", "transition")

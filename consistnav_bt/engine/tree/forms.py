@@ -31,10 +31,10 @@ import py_trees
 
 from consistnav_bt.algo import states
 from consistnav_bt.engine.behaviour import Param
-from consistnav_bt.engine.tree import builtins
+from consistnav_bt.engine.tree import builtins, controls
 from consistnav_bt.engine.tree.builder import Builder, Built, Ctx
 from consistnav_bt.engine.tree.diagnostics import did_you_mean
-from consistnav_bt.engine.tree.format import (COMPOSITE_SETTINGS, COMPOSITES, DECORATORS, EXAMPLES,
+from consistnav_bt.engine.tree.format import (COMPOSITE_SETTINGS, DECORATORS, EXAMPLES,
                                               PARALLEL_POLICIES, DecoratorType)
 from consistnav_bt.engine.tree.graph import TRANSITION, Branch, EdgeOrigin
 from consistnav_bt.engine.tree.loader import BAD, Scope, kind_mismatch
@@ -66,14 +66,25 @@ class CompositeForm(Form):
 
     def __init__(self, keyword: str, description: str):
         self.keyword, self.description = keyword, description
+        self.default_name = keyword.capitalize()
 
     def bare_message(self) -> str:
         return f"{self.keyword} needs children: {self.keyword}: [A, B]"
 
+    def make(self, b: Builder, name: str, nodes: list, values: dict[str, Any], scope: Scope,
+             children_v: Seq) -> py_trees.behaviour.Behaviour | None:
+        """The py_trees composite of this keyword over the built children."""
+        if self.keyword == "parallel":
+            return py_trees.composites.Parallel(name=name, policy=PARALLEL_POLICIES[values["policy"]](),
+                                                children=nodes)
+        if self.keyword == "selector":
+            return py_trees.composites.Selector(name=name, memory=values["memory"], children=nodes)
+        return py_trees.composites.Sequence(name=name, memory=values["memory"], children=nodes)
+
     def compile(self, b: Builder, key: Scalar, value: Value, scope: Scope, ctx: Ctx) -> Built | None:
         kw = self.keyword
         settings = COMPOSITE_SETTINGS[kw]
-        default_name = kw.capitalize()
+        default_name = self.default_name
         if isinstance(value, Seq):
             cfg, children_v = Map([], key.line, key.col), value
         elif isinstance(value, Map):
@@ -104,16 +115,29 @@ class CompositeForm(Form):
             return None
         if kw == "selector":
             _duplicate_states(b, children_v, children, scope)
-        nodes = [c.node for c in children]
-        if kw == "parallel":
-            node = py_trees.composites.Parallel(name=name, policy=PARALLEL_POLICIES[values["policy"]](),
-                                                children=nodes)
-        elif kw == "selector":
-            node = py_trees.composites.Selector(name=name, memory=values["memory"], children=nodes)
-        else:
-            node = py_trees.composites.Sequence(name=name, memory=values["memory"], children=nodes)
+        node = self.make(b, name, [c.node for c in children], values, scope, children_v)
+        if node is None:
+            return None
         b.mark(node, kw, scope, key)
         return Built(node)
+
+
+class ControlForm(CompositeForm):
+    """A BT.CPP / Nav2 control node (:mod:`~consistnav_bt.engine.tree.controls`): a composite
+    form whose children count is checked (``recovery`` takes exactly two)."""
+
+    def __init__(self, control: controls.ControlType):
+        super().__init__(control.keyword, control.description)
+        self.control = control
+        self.default_name = control.cls.__name__
+
+    def make(self, b: Builder, name: str, nodes: list, values: dict[str, Any], scope: Scope,
+             children_v: Seq) -> py_trees.behaviour.Behaviour | None:
+        problem = self.control.count_problem(len(nodes))
+        if problem:
+            b.err(scope, children_v, "bad-structure", problem)
+            return None
+        return self.control.build(name, nodes, values)
 
 
 def _duplicate_states(b: Builder, children_v: Seq, children: list[Built], scope: Scope) -> None:
@@ -369,7 +393,8 @@ _COMPOSITE_DESCRIPTIONS = {
 
 #: Every built-in form, in the order the format lists them.
 FORMS: tuple[Form, ...] = (
-    *(CompositeForm(kw, _COMPOSITE_DESCRIPTIONS[kw]) for kw in COMPOSITES),
+    *(CompositeForm(kw, _COMPOSITE_DESCRIPTIONS[kw]) for kw in _COMPOSITE_DESCRIPTIONS),
+    *(ControlForm(c) for c in controls.CONTROLS.values()),
     *(DecoratorForm(d) for d in DECORATORS.values()),
     SubtreeForm(), StateForm(), TransitionForm(),
 )
