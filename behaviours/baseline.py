@@ -11,7 +11,7 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo.baseline import ObjectMap
-from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.task import STOP
 
 OK, NO = Status.SUCCESS, Status.FAILURE

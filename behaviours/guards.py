@@ -27,7 +27,7 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.engine.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
 from consistnav_bt.algo.executive import Pursuit
 from consistnav_bt.task import ACTIONS, FORWARD, LEFT, STOP

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
-from consistnav_bt.engine.behaviour import Leaf, Param
+from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.task import ACTIONS, LEFT, RIGHT
 from consistnav_bt.interfaces import Observation
 

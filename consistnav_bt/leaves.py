@@ -26,16 +26,41 @@ it ``READS`` and ``WRITES``, the state edges it ``FORCES``, and an ``update()`` 
 Also here, for leaves and their tests: :mod:`blackboard` (``reset``, ``storage``,
 ``NAMESPACES``, ``define``), :mod:`states` (the seven executive states, ``Q_COMMIT``,
 ``Q_RETURN``), the task's actions and the :class:`~consistnav_bt.interfaces.Detection` a
-leaf reads at ``/perception/detections``.
+leaf reads at ``/perception/detections``, and :class:`ExecutiveLeaf`, the base of the
+executive's own leaves (its shared reads of the memory and the pursuit).
 """
+
+from __future__ import annotations
 
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
+from consistnav_bt.algo.executive import Pursuit
+from consistnav_bt.algo.memory import CandidateMemory
 from consistnav_bt.engine import blackboard
 from consistnav_bt.engine.behaviour import Leaf, Param, ParamError
 from consistnav_bt.interfaces import Detection
 from consistnav_bt.task import ACTIONS, FORWARD, LEFT, RIGHT, STOP
 
-__all__ = ["ACTIONS", "Detection", "FORWARD", "LEFT", "Leaf", "Param", "ParamError", "RIGHT", "STOP",
-           "Status", "blackboard", "states"]
+__all__ = ["ACTIONS", "Detection", "ExecutiveLeaf", "FORWARD", "LEFT", "Leaf", "Param", "ParamError",
+           "RIGHT", "STOP", "Status", "blackboard", "states"]
+
+
+class ExecutiveLeaf(Leaf):
+    """A base for the executive's leaves: the candidate memory and the pursuit of i*, read
+    the same way everywhere (``ABSTRACT``: never registered itself).
+
+    A subclass declares ``/memory/pcm`` and ``/exec/pursuit`` in ``READS`` when it calls
+    :meth:`memory` or :meth:`pursuit`.
+    """
+
+    ABSTRACT = True
+
+    def memory(self) -> CandidateMemory | None:
+        """The Persistent Candidate Memory at ``/memory/pcm`` (None before the first update)."""
+        return self.read_or("/memory/pcm", None)
+
+    def pursuit(self) -> Pursuit:
+        """The active candidate's pursuit at ``/exec/pursuit`` (a fresh one if none yet)."""
+        p = self.read_or("/exec/pursuit", None)
+        return p if p is not None else Pursuit()

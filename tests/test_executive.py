@@ -2,6 +2,7 @@
 graphs, the leaves' declarations, and a deterministic proxy of the full tree's tick budget."""
 
 import glob
+from pathlib import Path
 import inspect
 import math
 
@@ -212,9 +213,8 @@ def test_full_tree_state_graph_is_the_papers():
 def test_every_executive_leaf_is_documented():
     reg = load_registry()
     ours = [t for name, t in ((n, reg.get(n)) for n in reg.names())
-            if t is not None and t.origin and any(f in str(t.origin) for f in
-                                                  ("executive.py", "guards.py", "baseline.py"))]
-    assert len(ours) >= 30
+            if t is not None and t.origin.endswith(".py") and Path(t.origin).parent.name == "behaviours"]
+    assert len(ours) >= 40                       # every leaf of every behaviours/ file
     for t in ours:
         cls = t.cls if hasattr(t, "cls") else None
         doc = inspect.getdoc(cls) if cls is not None else t.doc

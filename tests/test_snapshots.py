@@ -29,7 +29,8 @@ from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.reader import SnapshotError, decompress_members, read_snapshot
 from consistnav_bt.debug.recorder import ChangeTracker, SnapshotRecorder
-from consistnav_bt.debug.summary import SAMPLE_ABOVE, fingerprint, summarise
+from consistnav_bt.debug.changes import fingerprint
+from consistnav_bt.debug.summary import SAMPLE_ABOVE, summarise
 from consistnav_bt.engine.loop import run_episode
 from consistnav_bt.interfaces import CameraSpec, Observation
 
@@ -580,41 +581,77 @@ class InstanceSnapshot:
         self.snapshot = lambda: {"from": "instance"}
 
 
-def _generic_summarise(value):
-    """The summary by the original isinstance rules only (no per-type table)."""
+def _reference_summarise(value, depth=0):
+    """The rules of consistnav_bt.debug.summary's docstring, written as one chain of
+    ``isinstance`` tests for any value: the reference the package's per-type handler table
+    is checked against (it was the package's own implementation before the table)."""
     from consistnav_bt.debug import summary as sm
+    from consistnav_bt.debug.jsonsafe import json_float, json_safe
 
-    class AllGeneric(dict):
-        def get(self, key, default=None):
-            return sm._summarise_generic
+    if isinstance(value, (bool, int, str, type(None))):
+        if isinstance(value, str) and len(value) > sm.MAX_STR:
+            return value[:sm.MAX_STR] + "..."
+        return value
+    if isinstance(value, float):
+        return json_float(float(value))
+    if isinstance(value, np.ndarray):
+        return sm.array_summary(value)
+    if isinstance(value, np.generic):
+        return _reference_summarise(value.item(), depth)
+    if depth >= sm.MAX_DEPTH:
+        return {"$type": type(value).__name__}
+    snap = getattr(value, "snapshot", None)
+    if callable(snap) and not isinstance(value, type):
+        try:
+            return {"$type": type(value).__name__, "snapshot": json_safe(snap())}
+        except Exception as exc:  # noqa: BLE001
+            return {"$type": type(value).__name__, "error": f"snapshot() raised {type(exc).__name__}: {exc}"[:sm.MAX_STR]}
+    if isinstance(value, (list, tuple)):
+        if len(value) <= sm.MAX_ITEMS:
+            return [_reference_summarise(v, depth + 1) for v in value]
+        return {"$type": "list", "len": len(value),
+                "head": [_reference_summarise(v, depth + 1) for v in value[:3]],
+                "tail": [_reference_summarise(v, depth + 1) for v in value[-2:]]}
+    if isinstance(value, dict):
+        out = {}
+        for i, (k, v) in enumerate(value.items()):
+            if i == sm.MAX_KEYS:
+                out["$more"] = len(value) - sm.MAX_KEYS
+                break
+            out[str(k)] = _reference_summarise(v, depth + 1)
+        return out
+    if dataclasses.is_dataclass(value):
+        out = {"$type": type(value).__name__}
+        for f in dataclasses.fields(value):
+            out[f.name] = _reference_summarise(getattr(value, f.name, None), depth + 1)
+        return out
+    return {"$type": type(value).__name__}
 
-    saved = sm._HANDLERS
-    sm._HANDLERS = AllGeneric()
-    try:
-        return sm.summarise(value)
-    finally:
-        sm._HANDLERS = saved
+
+def _generic_summarise(value):
+    return _reference_summarise(value)
 
 
 def _reference_json_safe(value, depth=0):
-    """summary.json_safe as it was before its fast path (the reference)."""
+    """jsonsafe.json_safe as it was before its fast path (the reference)."""
+    from consistnav_bt.debug import jsonsafe
     from consistnav_bt.debug import summary as sm
     if isinstance(value, (bool, int, str, type(None))):
         return value
     if isinstance(value, float):
-        return sm.json_float(float(value))
+        return jsonsafe.json_float(float(value))
     if isinstance(value, np.generic):
         return _reference_json_safe(value.item(), depth)
     if depth >= sm.MAX_DEPTH + 2:
         return {"$type": type(value).__name__}
     if isinstance(value, (list, tuple)):
-        if len(value) > sm.MAX_SAFE_ITEMS:
+        if len(value) > jsonsafe.MAX_SAFE_ITEMS:
             return sm.list_summary(value, depth)
         return [_reference_json_safe(v, depth + 1) for v in value]
     if isinstance(value, dict):
         return {str(k): _reference_json_safe(v, depth + 1) for k, v in value.items()}
-    if isinstance(value, np.ndarray) and value.size <= sm.MAX_SAFE_ITEMS and value.dtype.kind in "biuf":
-        return sm._json_list(value.tolist())
+    if isinstance(value, np.ndarray) and value.size <= jsonsafe.MAX_SAFE_ITEMS and value.dtype.kind in "biuf":
+        return jsonsafe._json_list(value.tolist())
     return _generic_summarise_at(value, depth + 1)
 
 
@@ -644,13 +681,13 @@ def test_the_per_type_table_gives_the_generic_rules_summary(value):
 @settings(max_examples=200, deadline=None)
 @given(json_values)
 def test_fast_summaries_and_json_safe_equal_the_references(value):
-    from consistnav_bt.debug.summary import json_safe
+    from consistnav_bt.debug.jsonsafe import json_safe
     assert json.dumps(summarise(value)) == json.dumps(_generic_summarise(value))
     assert json.dumps(json_safe(value)) == json.dumps(_reference_json_safe(value))
 
 
 def test_json_safe_of_special_values_equals_the_reference():
-    from consistnav_bt.debug.summary import json_safe
+    from consistnav_bt.debug.jsonsafe import json_safe
     for value in SPECIAL_VALUES + [[SPECIAL_VALUES], {"rows": [[np.int64(1), 0.5, "low"]] * 3}]:
         assert json.dumps(json_safe(value), sort_keys=True) == json.dumps(_reference_json_safe(value), sort_keys=True)
 
@@ -754,7 +791,7 @@ def test_the_shipped_tree_records_every_change_with_few_wasted_summaries(tmp_pat
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
     from benchmarks.bench_snapshots import crowded_script
-    from consistnav_bt.debug.summary import json_safe
+    from consistnav_bt.debug.jsonsafe import json_safe
     from consistnav_bt.stack.harness import Harness
     from consistnav_bt.tree import compile_file
 
@@ -912,7 +949,7 @@ def _has_nan(v) -> bool:
 @settings(max_examples=300, deadline=None)
 @given(json_values, json_values)
 def test_equal_content_tokens_mean_equal_summaries(v, w):
-    from consistnav_bt.debug.summary import content_token
+    from consistnav_bt.debug.changes import content_token
 
     summarise(Holder())  # the class gets its field-name handler
     for make in (lambda x: Holder(x, [x]), lambda x: {"k": x, "l": [x, {"m": x}]}):
@@ -926,7 +963,7 @@ def test_equal_content_tokens_mean_equal_summaries(v, w):
 
 
 def test_content_token_covers_plain_contents_only():
-    from consistnav_bt.debug.summary import TOKEN_ITEMS, content_token
+    from consistnav_bt.debug.changes import TOKEN_ITEMS, content_token
 
     summarise(Holder())
     assert content_token(Holder(1, "a")) == content_token(Holder(1, "a")) is not None

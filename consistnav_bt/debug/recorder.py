@@ -31,12 +31,12 @@ Change detection is cheap by design
     that is the same object and immutable (str, numbers, None, frozen dataclasses, tuples of
     scalars) is unchanged without a look, and so is a new str/int/float/bool/None (or tuple
     of them) equal to the previous one; a same-object array is compared by a CRC of its bytes
-    (of a strided sample above :data:`~consistnav_bt.debug.summary.EXACT_FINGERPRINT_BYTES`);
+    (of a strided sample above :data:`~consistnav_bt.debug.changes.EXACT_FINGERPRINT_BYTES`);
     an object with an integer ``snapshot_revision`` counter (the candidate memory) is
     unchanged while the counter is, and ``snapshot()`` is only called when it moved; an
     object with a hashable ``revision`` attribute is compared by that attribute; a dict or
     dataclass of plain content (scalars, and lists, tuples, dicts of them) by an immutable
-    copy of it (:func:`~consistnav_bt.debug.summary.content_token`), its summary computed
+    copy of it (:func:`~consistnav_bt.debug.changes.content_token`), its summary computed
     only when the copy differs; lists, other dicts and dataclasses and objects with
     ``snapshot()`` by their summary; other objects only by identity.
     ``/obs/rgb``, ``/obs/depth``, ``/obs/seg`` are never compared: a new frame object is a
@@ -87,9 +87,10 @@ import py_trees
 from consistnav_bt.engine import blackboard
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.frames import ViewCapture, recording_info
+from consistnav_bt.debug.changes import content_token, fingerprint
+from consistnav_bt.debug.jsonsafe import json_float
 from consistnav_bt.debug.summary import (MAX_STR, SUMMARY_ONLY, ArrayCapture, _plain_attrs, capture_array,
-                                         content_token, finish_captures, fingerprint, instance_attr, json_float,
-                                         summarise)
+                                         finish_captures, instance_attr, summarise)
 
 
 class _TickVisitor(py_trees.visitors.VisitorBase):

@@ -35,8 +35,9 @@ Nesting deeper than :data:`MAX_DEPTH` ends in ``{"$type": class name}``. A value
 ``snapshot()`` raises is summarised as ``{"$type": ..., "error": "..."}``: recording never
 stops an episode.
 
-:func:`fingerprint` is the cheap change test the recorder uses for a value that is the same
-object as on the previous tick (it may have been mutated in place).
+The change tests the recorder runs before summarising (is this value, the same object as
+last tick, changed in place?) are :mod:`consistnav_bt.debug.changes`; making an object's own
+``snapshot()`` table JSON-safe is :mod:`consistnav_bt.debug.jsonsafe`.
 """
 
 from __future__ import annotations
@@ -45,10 +46,11 @@ import dataclasses
 import math
 import operator
 import warnings
-import zlib
 from typing import Any
 
 import numpy as np
+
+from consistnav_bt.debug.jsonsafe import _json_list, json_float, json_safe
 
 #: Arrays with at most this many elements are written as plain lists of values.
 SMALL_ARRAY = 16
@@ -56,16 +58,12 @@ SMALL_ARRAY = 16
 SAMPLE_ABOVE = 16_384
 #: About how many elements a sampled array's statistics are computed from.
 SAMPLE_SIZE = 1_024
-#: Same-object arrays up to this many bytes are compared by a CRC of all their bytes.
-EXACT_FINGERPRINT_BYTES = 131_072
 #: Keys whose values are big images: always sampled, never listed, compared by identity.
 SUMMARY_ONLY: frozenset[str] = frozenset({"/obs/rgb", "/obs/depth", "/obs/seg"})
 #: Lists and tuples longer than this are written as length, head and tail.
 MAX_ITEMS = 8
 #: Dicts keep their first this-many keys.
 MAX_KEYS = 32
-#: :func:`json_safe` keeps lists up to this long.
-MAX_SAFE_ITEMS = 256
 #: Strings are cut to this many characters.
 MAX_STR = 200
 #: Containers nested deeper than this are summarised by their type name only.
@@ -85,22 +83,11 @@ def summarise(value: Any, key: str | None = None) -> Any:
     return _summarise(value, 0)
 
 
-def _summarise_generic(value: Any, depth: int) -> Any:
-    """The rules of the module docstring, by ``isinstance`` tests, for any value.
-
-    :func:`_summarise` dispatches on the exact type instead and comes here for every type
-    its table does not handle; the two give the same summary for every value (tested).
-    """
-    if isinstance(value, _SCALARS):
-        if isinstance(value, str) and len(value) > MAX_STR:
-            return value[:MAX_STR] + "..."
-        return value
-    if isinstance(value, float):
-        return json_float(float(value))
-    if isinstance(value, np.ndarray):
-        return array_summary(value)
-    if isinstance(value, np.generic):
-        return _summarise(value.item(), depth)
+def _structured(value: Any, depth: int) -> Any:
+    """The rules of the module docstring for a value that is no scalar, no float, no array
+    and no numpy scalar: what the table's per-class handlers fall back to for what they do
+    not cover (values deeper than :data:`MAX_DEPTH`, a ``snapshot`` set on the instance, a
+    subclass of list or dict, a dataclass *class*, anything else)."""
     if depth >= MAX_DEPTH:
         return {"$type": type(value).__name__}
     snap = getattr(value, "snapshot", None)
@@ -112,13 +99,7 @@ def _summarise_generic(value: Any, depth: int) -> Any:
     if isinstance(value, (list, tuple)):
         return list_summary(value, depth)
     if isinstance(value, dict):
-        out: dict[str, Any] = {}
-        for i, (k, v) in enumerate(value.items()):
-            if i == MAX_KEYS:
-                out["$more"] = len(value) - MAX_KEYS
-                break
-            out[str(k)] = _summarise(v, depth + 1)
-        return out
+        return _dict_summary(value, depth)
     if dataclasses.is_dataclass(value):
         out = {"$type": type(value).__name__}
         for f in dataclasses.fields(value):
@@ -128,11 +109,13 @@ def _summarise_generic(value: Any, depth: int) -> Any:
 
 
 def _summarise(value: Any, depth: int) -> Any:
-    """:func:`_summarise_generic`'s summary, through a table of handlers by exact type.
+    """The summary of ``value`` at ``depth``, through a table of handlers by exact type.
 
     Most blackboard values are of a few types (str, int, float, None, small arrays, lists
-    of dataclasses, the candidate memory), so resolving the rule once per type instead of a
-    chain of ``isinstance`` tests per value is most of the cost of a summary.
+    of dataclasses, the candidate memory), so the rule is resolved once per type
+    (:func:`_handler_for`) instead of by a chain of ``isinstance`` tests per value; that is
+    most of the cost of a summary. ``tests/test_snapshots.py`` keeps the rules written as
+    that chain, and checks the table against it on special and random values.
     """
     handler = _HANDLERS.get(type(value))
     if handler is None:
@@ -174,8 +157,19 @@ def _h_dict(value: dict, depth: int) -> Any:
     if depth >= MAX_DEPTH:
         return {"$type": "dict"}
     if len(value) > MAX_KEYS:
-        return _summarise_generic(value, depth)
+        return _dict_summary(value, depth)
     return {(k if type(k) is str else str(k)): _summarise(v, depth + 1) for k, v in value.items()}
+
+
+def _dict_summary(value: dict, depth: int) -> dict[str, Any]:
+    """A dict's rule in full: the first :data:`MAX_KEYS` keys (as strings), then ``$more``."""
+    out: dict[str, Any] = {}
+    for i, (k, v) in enumerate(value.items()):
+        if i == MAX_KEYS:
+            out["$more"] = len(value) - MAX_KEYS
+            break
+        out[str(k)] = _summarise(v, depth + 1)
+    return out
 
 
 class _DataclassHandler:
@@ -186,8 +180,7 @@ class _DataclassHandler:
     ticks, so each class gets a summariser function made once from its field names (as
     :mod:`dataclasses` makes ``__init__``): it reads every field as a plain attribute and
     keeps the commonest values inline (finite floats, ints, bools, None are themselves);
-    others go through :func:`_field_summary`. The result equals :func:`_summarise_generic`'s
-    (tested); a field that is not set (``init=False`` without a default) takes the slow path.
+    others go through :func:`_field_summary`. The result equals the rules' (tested); a field that is not set (``init=False`` without a default) takes the slow path.
     """
 
     __slots__ = ("names", "type_name", "fast", "fields")
@@ -207,7 +200,7 @@ class _DataclassHandler:
 
     def __call__(self, value: Any, depth: int) -> Any:
         if depth >= MAX_DEPTH or "snapshot" in getattr(value, "__dict__", ()):
-            return _summarise_generic(value, depth)
+            return _structured(value, depth)
         try:
             return self.fast(value, depth + 1)
         except AttributeError:
@@ -216,85 +209,6 @@ class _DataclassHandler:
         for name in self.names:
             out[name] = _summarise(getattr(value, name, None), depth + 1)
         return out
-
-
-def content_token(value: Any) -> Any:
-    """An immutable copy of a plain value's content, or None: the recorder's change test for
-    a dataclass or dict that is the same object as last tick (the executive mutates its
-    ``Pursuit``, ``RecoveryState``, counters... in place).
-
-    Covered: dicts and the dataclasses :func:`summarise` handles by field names (instances
-    without a ``snapshot`` attribute of their own), whose values are plain scalars (str,
-    int, float, bool, None) or lists, tuples and dicts of them, nested, at most
-    :data:`TOKEN_ITEMS` values in all. Equal tokens (``==``) mean equal summaries: a
-    summary is a function of this content, and compares as the content does (``==``: 1 and
-    1.0 are equal both ways; a NaN equals itself only as the same object, which can only
-    make the recorder compare the summaries). None for anything else (arrays, objects,
-    bigger contents), meaning "compare the summaries".
-    """
-    cls = type(value)
-    budget = [TOKEN_ITEMS]
-    if cls is dict:
-        frozen = _frozen(value, budget)
-        return None if frozen is _NOT_PLAIN else (dict, frozen)
-    handler = _HANDLERS.get(cls)
-    if type(handler) is not _DataclassHandler or "snapshot" in getattr(value, "__dict__", ()):
-        return None
-    try:
-        values = handler.fields(value)
-    except AttributeError:
-        return None
-    out = [cls]
-    for k, v in zip(handler.names, values):
-        t = type(v)
-        if not (t is int or t is float or t is str or t is bool or v is None):
-            v = _frozen(v, budget)
-            if v is _NOT_PLAIN:
-                return None
-        out.append(k)
-        out.append(v)
-    return tuple(out)
-
-
-#: At most this many values in a :func:`content_token` (beyond it, the summary is compared).
-TOKEN_ITEMS = 64
-_NOT_PLAIN = object()
-_DICT = object()  # marks a frozen dict, so it never equals a frozen list of the same items
-
-
-def _frozen(v: Any, budget: list) -> Any:
-    """An immutable copy of a list, tuple or dict of plain scalars (nested), or _NOT_PLAIN."""
-    t = type(v)
-    if t is list or t is tuple:
-        budget[0] -= len(v)
-        if budget[0] < 0:
-            return _NOT_PLAIN
-        out = []
-        for x in v:
-            tx = type(x)
-            if not (tx is int or tx is float or tx is str or tx is bool or x is None):
-                x = _frozen(x, budget)
-                if x is _NOT_PLAIN:
-                    return _NOT_PLAIN
-            out.append(x)
-        return tuple(out)
-    if t is dict:
-        budget[0] -= 2 * len(v)
-        if budget[0] < 0:
-            return _NOT_PLAIN
-        out = [_DICT]
-        for k, x in v.items():
-            tx = type(x)
-            if type(k) is not str or not (tx is int or tx is float or tx is str or tx is bool or x is None):
-                if type(k) is not str:
-                    return _NOT_PLAIN
-                x = _frozen(x, budget)
-                if x is _NOT_PLAIN:
-                    return _NOT_PLAIN
-            out.append(k)
-            out.append(x)
-        return tuple(out)
-    return _NOT_PLAIN
 
 
 def _field_summary(v: Any, depth: int) -> Any:
@@ -361,88 +275,20 @@ def _handler_for(cls: type) -> Any:
     elif (callable(getattr(cls, "snapshot", None))
           and not issubclass(cls, (type, *_SCALARS, float, np.ndarray, np.generic))):
         handler = _SnapshotHandler(cls)
+    elif issubclass(cls, str):
+        handler = _h_str          # a str subclass: cut like a str
+    elif issubclass(cls, (int, type(None))):
+        handler = _h_same         # an int subclass (IntEnum): itself
+    elif issubclass(cls, np.ndarray):
+        handler = _h_ndarray
     else:
-        handler = _summarise_generic
+        handler = _structured
     if len(_HANDLERS) < 4096:  # classes made on the fly must not grow the table forever
         _HANDLERS[cls] = handler
     return handler
 
 
 _HANDLERS: dict[type, Any] = {}
-
-
-def json_safe(value: Any, depth: int = 0) -> Any:
-    """``value`` as plain JSON, without shortening (lists up to :data:`MAX_SAFE_ITEMS` items).
-
-    For what an object's own ``snapshot()`` returns: numpy scalars become Python scalars,
-    arrays and tuples lists, dict keys strings, non-finite floats strings; anything else
-    is summarised by :func:`summarise`'s rules. Plain lists, dicts and scalars (what a
-    ``snapshot()`` table is made of) take a fast path; the result is the same as
-    :func:`_json_safe_generic`'s.
-    """
-    cls = type(value)
-    if cls is str or cls is int or cls is bool or value is None:
-        return value
-    if cls is float:
-        return value if value - value == 0.0 else json_float(value)
-    if depth < MAX_DEPTH + 2:
-        if cls is list or cls is tuple:
-            if len(value) > MAX_SAFE_ITEMS:
-                return list_summary(value, depth)
-            out = []
-            append = out.append
-            for v in value:
-                t = type(v)
-                if t is str or t is int or t is bool or v is None or (t is float and v - v == 0.0):
-                    append(v)
-                elif t is list and depth + 1 < MAX_DEPTH + 2 and len(v) <= MAX_SAFE_ITEMS:
-                    append(_plain_row(v, depth + 1))  # a table's row, without a call per row
-                else:
-                    append(json_safe(v, depth + 1))
-            return out
-        if cls is dict:
-            return {(k if type(k) is str else str(k)): json_safe(v, depth + 1) for k, v in value.items()}
-    return _json_safe_generic(value, depth)
-
-
-def _plain_row(row: list, depth: int) -> list:
-    """:func:`json_safe` of a list at ``depth`` (the caller checked its type, depth and length):
-    a copy when every item is a plain scalar, else item by item."""
-    for v in row:
-        t = type(v)
-        if not (t is str or t is int or t is bool or v is None or (t is float and v - v == 0.0)):
-            return [json_safe(x, depth + 1) for x in row]
-    return row.copy()
-
-
-def _json_safe_generic(value: Any, depth: int = 0) -> Any:
-    """:func:`json_safe` by ``isinstance`` tests, for any value (its slow path)."""
-    if isinstance(value, _SCALARS):
-        return value
-    if isinstance(value, float):
-        return json_float(float(value))
-    if isinstance(value, np.generic):
-        return json_safe(value.item(), depth)
-    if depth >= MAX_DEPTH + 2:
-        return {"$type": type(value).__name__}
-    if isinstance(value, (list, tuple)):
-        if len(value) > MAX_SAFE_ITEMS:
-            return list_summary(value, depth)
-        return [json_safe(v, depth + 1) for v in value]
-    if isinstance(value, dict):
-        return {str(k): json_safe(v, depth + 1) for k, v in value.items()}
-    if isinstance(value, np.ndarray) and value.size <= MAX_SAFE_ITEMS and value.dtype.kind in "biuf":
-        return _json_list(value.tolist())
-    return _summarise(value, depth + 1)
-
-
-def json_float(x: float) -> float | str:
-    """A float as JSON allows it: finite floats unchanged, else ``"NaN"``/``"Infinity"``/``"-Infinity"``."""
-    if math.isfinite(x):
-        return x
-    if x != x:
-        return "NaN"
-    return "Infinity" if x > 0 else "-Infinity"
 
 
 def list_summary(items: list | tuple, depth: int = 0) -> Any:
@@ -582,63 +428,6 @@ def array_summary(arr: np.ndarray, force_sample: bool = False) -> Any:
 _DTYPE_NAMES: dict[np.dtype, str] = {}
 
 
-def _json_list(values: Any) -> Any:
-    """Replace non-finite floats inside (nested) lists from ``ndarray.tolist()``."""
-    if isinstance(values, list):
-        return [_json_list(v) for v in values]
-    if isinstance(values, float):
-        return json_float(values)
-    return values
-
-
-def fingerprint(value: Any, key: str | None = None) -> Any:
-    """A cheap token that changes when a value that is the same object changes in place.
-
-    For arrays: shape, dtype and a CRC-32 of the bytes (of a strided sample above
-    :data:`EXACT_FINGERPRINT_BYTES`, so an in-place edit of a huge array between sample
-    points goes unseen; write a new array to be sure it is recorded); arrays of at most
-    :data:`SMALL_ARRAY` elements get None (their summary is their values, compared exactly).
-    Keys in :data:`SUMMARY_ONLY` are images replaced every step: their token is constant, so
-    only a new object counts as a change. For a list: its length and the identities of its
-    first and last items (an append, a pop or a replaced end item is seen; an item edited in
-    place is not). For an object with an integer ``snapshot_revision`` attribute (a counter
-    its mutating methods increment), that counter: while it stays the same, ``snapshot()``
-    is not called again. For an object with a hashable ``revision`` attribute, that attribute.
-    For anything else, None, meaning "compare the summaries".
-    """
-    cls = type(value)
-    if cls is list:
-        return ("list", len(value), id(value[0]), id(value[-1])) if value else ("list", 0)
-    if cls is np.ndarray:
-        if key is not None and key in SUMMARY_ONLY:
-            return ("image",)
-        if value.size <= SMALL_ARRAY or value.dtype.hasobject:
-            return None
-        data = value
-        if value.nbytes > EXACT_FINGERPRINT_BYTES:
-            flat = value.reshape(-1)
-            data = flat[:: max(1, flat.size // (4 * SAMPLE_SIZE))]
-        if not data.flags.c_contiguous:
-            data = np.ascontiguousarray(data)
-        return (value.shape, value.dtype.str, zlib.crc32(data.view(np.uint8).reshape(-1)))
-    if cls in _PLAIN:
-        return None
-    revision = instance_attr(value, "snapshot_revision")
-    if type(revision) is int:
-        return ("snapshot_revision", revision)
-    revision = instance_attr(value, "revision")
-    if revision is not None:
-        try:
-            hash(revision)
-        except TypeError:
-            return None
-        return ("revision", revision)
-    return None
-
-
-_PLAIN = frozenset({dict, tuple, str, int, float, bool, type(None)})
-
-
 #: The attribute names the recorder asks objects for (see :func:`instance_attr`).
 PROTOCOL_ATTRS = ("snapshot", "snapshot_revision", "revision")
 _PLAIN_ATTRS: dict[type, bool] = {}
@@ -680,13 +469,13 @@ class _OpaqueHandler:
     def __call__(self, value: Any, depth: int) -> Any:
         d = getattr(value, "__dict__", None)
         if d is not None and "snapshot" in d:
-            return _summarise_generic(value, depth)
+            return _structured(value, depth)
         return {"$type": self.type_name}
 
 
 class _SnapshotHandler:
     """Summarises instances of a class with a ``snapshot()`` method (the candidate memory):
-    :func:`_summarise_generic`'s rule for them, without its chain of ``isinstance`` tests."""
+    the snapshot rule, resolved once for the class."""
 
     __slots__ = ("type_name",)
 
@@ -698,7 +487,7 @@ class _SnapshotHandler:
             return {"$type": self.type_name}
         snap = getattr(value, "snapshot", None)
         if not callable(snap):  # an instance attribute hides the method
-            return _summarise_generic(value, depth)
+            return _structured(value, depth)
         try:
             return {"$type": self.type_name, "snapshot": json_safe(snap())}
         except Exception as exc:  # noqa: BLE001 - a broken snapshot() must not stop an episode

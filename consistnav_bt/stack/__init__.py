@@ -19,13 +19,13 @@ _MOVED = {"Frontier", "NavStack"}
 
 
 def __getattr__(name: str):
-    """``consistnav_bt.interfaces.NavStack`` / ``.Frontier``: the first release's module
-    ``consistnav_bt/interfaces.py`` held them; they are in :mod:`consistnav_bt.interfaces` now."""
+    """``consistnav_bt.stack.NavStack`` / ``.Frontier``: the first release's module
+    ``consistnav_bt/stack.py`` held them; they are in :mod:`consistnav_bt.interfaces` now."""
     if name in _MOVED:
-        _warnings.warn(f"consistnav_bt.interfaces.{name} is deprecated and will be removed in the next "
+        _warnings.warn(f"consistnav_bt.stack.{name} is deprecated and will be removed in the next "
                        f"release; import it from consistnav_bt.interfaces", DeprecationWarning,
                        stacklevel=2)
         from consistnav_bt import interfaces
 
         return getattr(interfaces, name)
-    raise AttributeError(f"module 'consistnav_bt.interfaces' has no attribute {name!r}")
+    raise AttributeError(f"module 'consistnav_bt.stack' has no attribute {name!r}")

@@ -6,9 +6,14 @@ concept each:
 - :mod:`~consistnav_bt.engine.tree.source`       YAML read with the line and column of every key and value
                                           (re-exports :mod:`consistnav_bt.yaml_source`)
 - :mod:`~consistnav_bt.engine.tree.diagnostics`  :class:`Diagnostic` and :class:`TreeError`, the error codes
-- :mod:`~consistnav_bt.engine.tree.registry`     leaf types: py_trees' standard leaves and ``behaviours/`` plugins
+- :mod:`~consistnav_bt.engine.tree.format`       the format's vocabulary: keys, keywords, settings
+- :mod:`~consistnav_bt.engine.tree.loader`       phase 1: files, headers, params, extends, scopes
+- :mod:`~consistnav_bt.engine.tree.builder`      phase 2: nodes and state-graph edges, one lookup per node
+- :mod:`~consistnav_bt.engine.tree.forms`        the built-in forms: composites, decorators, subtree, state, transition
+- :mod:`~consistnav_bt.engine.tree.controls`     BT.CPP / Nav2 control nodes and the Placeholder leaf
+- :mod:`~consistnav_bt.engine.tree.registry`     every kind of node: the forms, py_trees' standard leaves, ``behaviours/`` plugins
 - :mod:`~consistnav_bt.engine.tree.builtins`     the leaves ``state:`` and ``transition:`` compile to
-- :mod:`~consistnav_bt.engine.tree.compiler`     :func:`compile_file`, :func:`compile_text`
+- :mod:`~consistnav_bt.engine.tree.compiler`     :func:`compile_file`, :func:`compile_text`: the phases in order
 - :mod:`~consistnav_bt.engine.tree.graph`        the state graph and its static analysis
 - :mod:`~consistnav_bt.engine.tree.schema`       the JSON Schema of the format, for editors
 - :mod:`~consistnav_bt.engine.tree.display`      unicode, dot and png renderings

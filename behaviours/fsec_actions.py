@@ -1,0 +1,201 @@
+"""The Finite-State Executive Controller's actions (paper Sec. 3.4): what an edge does to the executive's state.
+
+Choose, verify, fail, switch and release the active candidate i*, refresh its docking
+point and count failovers; each writes only the keys it declares and always SUCCESS
+unless it says otherwise.
+
+Every leaf reads and writes only the keys it declares (READS / WRITES).
+"""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from consistnav_bt.leaves import ExecutiveLeaf, Leaf
+
+
+OK, NO = Status.SUCCESS, Status.FAILURE
+
+
+class SelectTopCandidate(ExecutiveLeaf):
+    """Make the top viable candidate (highest pi) the active one, i*; FAILURE if none.
+
+    Usage in YAML::
+
+        - sequence: [TopCandidateStrongOrPersistent, SelectTopCandidate, transition: SUSPECT]
+    """
+
+    READS = ("/memory/pcm", "/obs/step")
+    WRITES = ("/exec/active",)
+
+    def update(self) -> Status:
+        mem = self.memory()
+        i = -1 if mem is None else mem.top_viable(self.read("/obs/step"))
+        self.write("/exec/active", int(i))
+        return OK if i >= 0 else NO
+
+
+class BeginVerification(ExecutiveLeaf):
+    """Open a verification window on i*: h_t, kappa_t and eta_bar_t count from now.
+
+    Usage in YAML::
+
+        - sequence: [ApproachToVerify, BeginVerification, transition: VERIFY]
+    """
+
+    READS = ("/memory/pcm", "/exec/active")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is None or not 0 <= i < len(mem):
+            return NO
+        mem.reset_window(i)
+        return OK
+
+
+class RecordVerified(ExecutiveLeaf):
+    """Record in the memory that i* passed the verified gate now (failover route 1 reads it).
+
+    Usage in YAML::
+
+        - sequence: [VerifiedGate, RecordVerified, transition: FINAL_APPROACH]
+    """
+
+    READS = ("/memory/pcm", "/exec/active", "/obs/step")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is None or not 0 <= i < len(mem):
+            return NO
+        mem.mark_verified(i, self.read("/obs/step"))
+        return OK
+
+
+class MarkActiveFailed(ExecutiveLeaf):
+    """Verify-stage failure of i* (z_t = 1): raise n, the failure count and flag f, start the
+    cooldown u, decay c_hat (and so s), and record its centre in the failed regions F_t.
+    Always SUCCESS (a no-op without an active candidate).
+
+    Usage in YAML::
+
+        - sequence: [StateTimeout: {steps: 40}, MarkActiveFailed,
+                     transition: {to: FAILOVER, reason: verify_timeout}]
+    """
+
+    READS = ("/memory/pcm", "/exec/active", "/obs/step", "/exec/failed_regions")
+    WRITES = ("/exec/failed_regions",)
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is not None and 0 <= i < len(mem):
+            region = mem.mark_failed(i, self.read("/obs/step"))
+            failed = self.read("/exec/failed_regions")
+            failed.append((float(region[0]), float(region[1])))
+            self.write("/exec/failed_regions", failed)
+        return OK
+
+
+class SwitchToBestUnfrozen(ExecutiveLeaf):
+    """Failover route 2: make the best viable (unfrozen) candidate other than i* active.
+
+    FAILURE if there is none. Counts the switch in ``/exec/counters["switches"]`` and adds
+    the abandoned docking point to the visited regions R_t.
+
+    Usage in YAML::
+
+        - sequence: [FailoverBudgetLeft: {budget: 3}, SwitchToBestUnfrozen,
+                     transition: {to: APPROACH, reason: switch_candidate}]
+    """
+
+    READS = ("/memory/pcm", "/exec/active", "/obs/step", "/exec/counters", "/exec/visited")
+    WRITES = ("/exec/active", "/exec/counters", "/exec/visited")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is None:
+            return NO
+        j = mem.top_viable(self.read("/obs/step"), exclude=i)
+        if j < 0:
+            return NO
+        if 0 <= i < len(mem):
+            dock = mem.dock_of(i)
+            if dock is not None:
+                visited = self.read("/exec/visited")
+                visited.append((float(dock[0]), float(dock[1])))
+                self.write("/exec/visited", visited)
+        counters = self.read("/exec/counters")
+        counters["switches"] = counters.get("switches", 0) + 1
+        self.write("/exec/counters", counters)
+        self.write("/exec/active", int(j))
+        self.feedback_message = f"candidate {i} -> {j}"
+        return OK
+
+
+class RefreshDockingPoint(ExecutiveLeaf):
+    """Failover route 1: give i* a new docking point (the old one joins the visited regions
+    R_t, so eq. (subgoal) prefers another); counts ``/exec/counters["dock_refreshes"]``.
+
+    Usage in YAML::
+
+        - sequence: [RecentlyVerifiedClose, RefreshDockingPoint, BeginVerification,
+                     transition: {to: VERIFY, reason: finish_docking}]
+    """
+
+    READS = ("/memory/pcm", "/exec/active", "/exec/counters", "/exec/visited")
+    WRITES = ("/exec/counters", "/exec/visited")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is None or not 0 <= i < len(mem):
+            return NO
+        dock = mem.dock_of(i)
+        if dock is not None:
+            visited = self.read("/exec/visited")
+            visited.append((float(dock[0]), float(dock[1])))
+            self.write("/exec/visited", visited)
+        mem.set_dock(i, None)          # TrackActiveCandidate chooses a new one next tick
+        counters = self.read("/exec/counters")
+        counters["dock_refreshes"] = counters.get("dock_refreshes", 0) + 1
+        self.write("/exec/counters", counters)
+        return OK
+
+
+class ReleaseCandidate(ExecutiveLeaf):
+    """Failover route 3 (return to frontier search): drop the commitment, ``/exec/active = -1``.
+
+    Usage in YAML::
+
+        - sequence: [ReleaseCandidate, transition: {to: SEARCH, reason: return_to_search}]
+    """
+
+    READS = ("/memory/pcm", "/exec/active", "/exec/visited")
+    WRITES = ("/exec/active", "/exec/visited")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is not None and 0 <= i < len(mem):
+            dock = mem.dock_of(i)
+            if dock is not None:
+                visited = self.read("/exec/visited")
+                visited.append((float(dock[0]), float(dock[1])))
+                self.write("/exec/visited", visited)
+        self.write("/exec/active", -1)
+        return OK
+
+
+class CountFailover(Leaf):
+    """Count one entry into FAILOVER in ``/exec/counters["failovers"]``; always SUCCESS.
+
+    Usage in YAML::
+
+        - state: {is: FAILOVER, children: [CountFailover, subtree: failover]}
+    """
+
+    READS = ("/exec/counters",)
+    WRITES = ("/exec/counters",)
+
+    def update(self) -> Status:
+        counters = self.read("/exec/counters")
+        counters["failovers"] = counters.get("failovers", 0) + 1
+        self.write("/exec/counters", counters)
+        return OK

@@ -1,0 +1,158 @@
+"""Subgoals (paper Sec. 3.5, eq. (subgoal)): where the planner drives in each state, and the STOP proposal.
+
+Candidate-conditioned subgoals (i*'s docking point), the recovery subgoal, holding and
+facing the candidate at the docking point in VERIFY, and ``StopOnSuccess``: STOP is
+proposed in SUCCESS only (the guards intercept any other).
+
+Every leaf reads and writes only the keys it declares (READS / WRITES).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from consistnav_bt.algo import states
+from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
+from consistnav_bt.task import STOP
+from consistnav_bt.algo.stability import escape_subgoal, turn_toward
+
+
+OK, NO = Status.SUCCESS, Status.FAILURE
+
+
+class CandidateSubgoal(ExecutiveLeaf):
+    """The candidate-conditioned subgoal gamma_t* of eq. (subgoal): i*'s docking point.
+
+    Writes ``/plan/subgoal`` (the docking point, or the centre mu until one is chosen) and
+    ``/plan/subgoal_kind`` (``kind``). FAILURE without an active candidate.
+
+    Usage in YAML::
+
+        - CandidateSubgoal: {kind: approach}
+    """
+
+    PARAMS = {"kind": Param(str, "approach", "the intent written to /plan/subgoal_kind",
+                            choices=("approach", "verify", "dock"))}
+    READS = ("/memory/pcm", "/exec/active")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is None or not 0 <= i < len(mem):
+            return NO
+        dock = mem.dock_of(i)
+        self.write("/plan/subgoal", dock if dock is not None else mem.mu[i].copy())
+        self.write("/plan/subgoal_kind", self.p.kind)
+        return OK
+
+
+class RecoverySubgoal(Leaf):
+    """A recovery subgoal: a free, reachable point ``radius`` away, away from the heading the
+    agent was pursuing and from the failed regions F_t (the FAILOVER tick's subgoal).
+
+    Usage in YAML::
+
+        - RecoverySubgoal: {radius: 1.0}
+    """
+
+    PARAMS = {
+        "radius": Param(float, 1.0, "distance of the recovery subgoal from the agent (m)", range=(0.1, 10.0)),
+        "region_radius": Param(float, 0.4, "radius of a failed region (m)", range=(0.0, 5.0)),
+    }
+    READS = ("/obs/pose", "/map/nav", "/episode/stack", "/exec/failed_regions")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        pose = self.read("/obs/pose")
+        goal = escape_subgoal(pose, self.nav_query(), self.read("/exec/failed_regions"),
+                              self.p.radius, self.p.region_radius)
+        self.write("/plan/subgoal", goal if goal is not None else np.asarray(pose[:2], dtype=float))
+        self.write("/plan/subgoal_kind", "recovery")
+        return OK
+
+
+class HoldPosition(Leaf):
+    """Subgoal = where the agent is (``kind: none``): nothing left to reach (SUCCESS).
+
+    Usage in YAML::
+
+        - state: {is: SUCCESS, children: [HoldPosition]}
+    """
+
+    READS = ("/obs/pose",)
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        self.write("/plan/subgoal", np.asarray(self.read("/obs/pose")[:2], dtype=float))
+        self.write("/plan/subgoal_kind", "none")
+        return OK
+
+
+class FaceCandidateAtDock(ExecutiveLeaf):
+    """At the docking point in VERIFY (and FINAL_APPROACH): hold position and face i*.
+
+    VERIFY is close-range verification (Sec. 3.4): once the agent is at i*'s docking point
+    the evidence of eq. (verified_gate) - hits h_t, kappa_t, m+, ITM - has to come from the
+    detector looking *at the candidate*. Driving on to the docking point itself does not
+    help there: with 0.25 m steps the planner overshoots a point closer than a step, turns a
+    half circle back (with the candidate out of view) and overshoots again, until the
+    verify budget runs out. So, after PlanAction (like StopOnSuccess), when the state is
+    VERIFY or FINAL_APPROACH and the planner distance ``d_now`` to i*'s docking point is at
+    most ``r_hold``, the proposal is replaced by the turn towards i*'s centre mu (LEFT if mu
+    is to the left of the heading, else RIGHT): the agent turns to face the candidate and
+    then keeps its heading within one turn (30 degrees) of mu, alternating sides, so mu
+    stays in the 79-degree field of view while the window fills, and its position - hence
+    d_best <= r_stop and the Docked check of FINAL_APPROACH - does not change. It writes
+    ``/plan/subgoal_kind = "face"``, which tells AntiSpin these turns are looking at the
+    candidate, not spinning. Farther than ``r_hold`` (or in any other state) it changes
+    nothing. Always SUCCESS.
+
+    Usage in YAML::
+
+        - PlanAction
+        - FaceCandidateAtDock: {r_hold: 0.28}
+        - StopOnSuccess
+        - subtree: guards
+    """
+
+    PARAMS = {"r_hold": Param(float, 0.28, "within this planner distance of the docking point (m) VERIFY and FINAL_APPROACH hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0))}
+    READS = ("/exec/state", "/exec/active", "/exec/pursuit", "/memory/pcm", "/obs/pose")
+    WRITES = ("/plan/proposed_action", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        if self.read("/exec/state") not in (states.VERIFY, states.FINAL_APPROACH):
+            return OK
+        mem, i = self.memory(), self.read("/exec/active")
+        pursuit = self.pursuit()
+        if (mem is None or not 0 <= i < len(mem) or pursuit.candidate != i
+                or not pursuit.d_now <= self.p.r_hold):
+            return OK
+        action = turn_toward(self.read("/obs/pose"), mem.mu[i])
+        self.write("/plan/proposed_action", action)
+        self.write("/plan/subgoal_kind", "face")
+        self.feedback_message = f"at the docking point (d_now {pursuit.d_now:.2f} m): {action} to face candidate {i}"
+        return OK
+
+
+class StopOnSuccess(Leaf):
+    """In SUCCESS, propose STOP (after PlanAction, which never proposes it); SUCCESS always.
+
+    The only leaf of the executive trees that proposes STOP: the state machine reaches
+    SUCCESS only through the verified gate and the docking check, so STOP is only ever
+    emitted behind eq. (verified_gate).
+
+    Usage in YAML::
+
+        - PlanAction
+        - StopOnSuccess
+        - subtree: guards
+    """
+
+    READS = ("/exec/state",)
+    WRITES = ("/plan/proposed_action",)
+
+    def update(self) -> Status:
+        if self.read("/exec/state") == states.SUCCESS:
+            self.write("/plan/proposed_action", STOP)
+        return OK
