@@ -13,7 +13,6 @@ from py_trees.common import Status
 
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf
 
-
 OK, NO = Status.SUCCESS, Status.FAILURE
 
 

@@ -25,7 +25,6 @@ from py_trees.common import Status
 from consistnav_bt.algo import executive as fsec
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 
-
 OK, NO = Status.SUCCESS, Status.FAILURE
 
 

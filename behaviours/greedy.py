@@ -13,7 +13,6 @@ from py_trees.common import Status
 from consistnav_bt.leaves import ExecutiveLeaf, Param
 from consistnav_bt.task import STOP
 
-
 OK, NO = Status.SUCCESS, Status.FAILURE
 
 

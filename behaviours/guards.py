@@ -27,24 +27,14 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.leaves import Leaf, Param
-from consistnav_bt.engine.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
 from consistnav_bt.algo.executive import Pursuit
+from consistnav_bt.algo.stability import (RecoveryState, SpinBudget, StallTracker, escape_subgoal,
+                                          heading_error, log_event, stall_response, stalled,
+                                          stop_outside_success, suppress_turn, translation_escape,
+                                          turn_toward)
+from consistnav_bt.engine.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
+from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.task import ACTIONS, FORWARD, LEFT, STOP
-from consistnav_bt.algo.stability import (
-    RecoveryState,
-    SpinBudget,
-    StallTracker,
-    escape_subgoal,
-    heading_error,
-    log_event,
-    stall_response,
-    stalled,
-    stop_outside_success,
-    suppress_turn,
-    translation_escape,
-    turn_toward,
-)
 
 OK = Status.SUCCESS
 

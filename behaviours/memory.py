@@ -15,11 +15,10 @@ import math
 import numpy as np
 from py_trees.common import Status
 
-from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.algo.executive import Pursuit
 from consistnav_bt.algo.memory import CandidateMemory, PCMConfig, observations
 from consistnav_bt.algo.stability import docking_point
-
+from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 

@@ -20,9 +20,9 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
+from consistnav_bt.interfaces import Observation
 from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.task import ACTIONS, LEFT, RIGHT
-from consistnav_bt.interfaces import Observation
 
 _OBS = ("/obs/rgb", "/obs/depth", "/obs/seg", "/obs/pose", "/obs/step", "/obs/collided")
 S = py_trees.common.Status

@@ -13,10 +13,9 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
+from consistnav_bt.algo.stability import escape_subgoal, turn_toward
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
-from consistnav_bt.algo.stability import escape_subgoal, turn_toward
-
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 

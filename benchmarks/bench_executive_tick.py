@@ -28,7 +28,6 @@ from consistnav_bt.engine import blackboard
 from consistnav_bt.stack.harness import Harness, crowded_script
 from consistnav_bt.tree import compile_file
 
-
 #: The budget of one tick with about 200 candidates (issue: "at most 1 ms"). A benchmark
 #: checks it (exit 1 when not met); tests only check deterministic proxies of it.
 BUDGET_MS = 1.0

@@ -20,11 +20,11 @@ import statistics
 import sys
 import time
 
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.catalog import parse_scene_ref
 from consistnav_bt.sim.generator import generate
-from consistnav_bt.task import LEFT
-from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.world import PyBulletWorld
+from consistnav_bt.task import LEFT
 
 
 def rss_mb() -> float:

@@ -52,10 +52,10 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt.algo import states
-from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug.recorder import SnapshotRecorder
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf
 
 N_CANDIDATES = 200
 SHIPPED_TREE = Path(__file__).resolve().parents[1] / "trees" / "consistnav.yaml"
@@ -459,10 +459,10 @@ def measure_episode(steps: int = 150, pairs: int = 2, seed: int = 1, target: str
     """The shipped executive in a real pybullet episode: the tick includes perception (the
     simulated detector and depth projection), mapping and planning; 320x240 frames."""
     from consistnav_bt.engine.loop import run_episode
-    from consistnav_bt.stack.navigation import NavigationStack
-    from consistnav_bt.sim.generator import generate
     from consistnav_bt.interfaces import CameraSpec
+    from consistnav_bt.sim.generator import generate
     from consistnav_bt.sim.world import PyBulletWorld
+    from consistnav_bt.stack.navigation import NavigationStack
 
     scene = generate(seed)
 

@@ -19,11 +19,11 @@ import tracemalloc
 
 import numpy as np
 
-from consistnav_bt.stack.navigation import NavigationStack
-from consistnav_bt.sim.generator import generate
-from consistnav_bt.task import LEFT
 from consistnav_bt.interfaces import CameraSpec
+from consistnav_bt.sim.generator import generate
 from consistnav_bt.sim.world import PyBulletWorld
+from consistnav_bt.stack.navigation import NavigationStack
+from consistnav_bt.task import LEFT
 
 
 def walk(seed: int, camera: CameraSpec, steps: int, target: str = "bed", trace: bool = False) -> dict:

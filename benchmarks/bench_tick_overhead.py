@@ -28,10 +28,10 @@ import time
 import py_trees
 from py_trees.common import ParallelPolicy, Status  # noqa: F401 (documented imports)
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt import paths
-from consistnav_bt.tree import compile_file, load_registry
+from consistnav_bt.engine import blackboard
 from consistnav_bt.engine.tree.builtins import StateGate, Transition
+from consistnav_bt.tree import compile_file, load_registry
 
 TICKS_PER_EPISODE = 30
 LIMIT = 1.05

@@ -51,10 +51,10 @@ def record_long_episode(path: Path, steps: int, seeds=range(1, 9)) -> dict:
     """Record the first (scene, absent target) episode that runs ``steps`` ticks; its facts."""
     from consistnav_bt.debug.recorder import SnapshotRecorder
     from consistnav_bt.engine.loop import run_episode
-    from consistnav_bt.stack.navigation import NavigationStack
-    from consistnav_bt.sim.generator import generate
     from consistnav_bt.interfaces import CameraSpec
+    from consistnav_bt.sim.generator import generate
     from consistnav_bt.sim.world import PyBulletWorld
+    from consistnav_bt.stack.navigation import NavigationStack
     from consistnav_bt.tree import compile_file
 
     tried = []

@@ -15,7 +15,6 @@ import importlib
 import importlib.util
 import os
 import sys
-
 from pathlib import Path
 
 from consistnav_bt import __version__, paths

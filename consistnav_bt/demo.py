@@ -19,9 +19,9 @@ from rich.console import Console
 from rich.table import Table
 
 from consistnav_bt import paths
+from consistnav_bt.trials import run_trial
 from consistnav_bt.trials.causes import CAUSES, LABELS
 from consistnav_bt.trials.report import pct, write_report
-from consistnav_bt.trials import run_trial
 
 #: ``(label, tree under trees/)`` in the order they are run and shown.
 DEMO_TREES: tuple[tuple[str, str], ...] = (

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from consistnav_bt.stack.perception.projection import pixel_rays
 from consistnav_bt.interfaces import CameraSpec, Observation
+from consistnav_bt.stack.perception.projection import pixel_rays
 
 
 def render(boxes, pose, camera: CameraSpec = CameraSpec(), floor: bool = True):

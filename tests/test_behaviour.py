@@ -5,8 +5,8 @@ from __future__ import annotations
 import py_trees
 import pytest
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt.algo import states
+from consistnav_bt.engine import blackboard
 from consistnav_bt.engine.behaviour import Leaf, Param, ParamError
 
 

@@ -2,22 +2,22 @@
 graphs, the leaves' declarations, and a deterministic proxy of the full tree's tick budget."""
 
 import glob
-from pathlib import Path
 import inspect
 import math
+from pathlib import Path
 
 import numpy as np
 import py_trees
 import pytest
 from py_trees.common import Status
 
-from consistnav_bt.engine import blackboard
-from consistnav_bt.algo import states
 from consistnav_bt.algo import executive as fsec
-from consistnav_bt.engine.behaviour import Leaf
+from consistnav_bt.algo import states
 from consistnav_bt.algo.executive import Pursuit
-from consistnav_bt.stack.harness import Harness, Script, crowded_script
 from consistnav_bt.algo.memory import CandidateMemory
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf
+from consistnav_bt.stack.harness import Harness, Script, crowded_script
 from consistnav_bt.tree import compile_file, compile_text, load_registry
 
 SHIPPED = sorted(glob.glob("trees/consistnav.yaml") + glob.glob("trees/ablation/*.yaml")

@@ -5,13 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from consistnav_bt.stack.harness import (
-    EuclideanNav,
-    Harness,
-    Script,
-    ScriptedObject,
-    straight_line_action,
-)
+from consistnav_bt.stack.harness import (EuclideanNav, Harness, Script, ScriptedObject,
+                                         straight_line_action)
 from consistnav_bt.tree import compile_text
 
 

@@ -13,15 +13,15 @@ import gzip
 import os
 import struct
 
+import btcpp_oracle as oracle
 import pytest
 
-import btcpp_oracle as oracle
 from consistnav_bt.cli import main
 from consistnav_bt.debug.recorder import SnapshotRecorder
+from consistnav_bt.engine.tree.controls import Placeholder
 from consistnav_bt.interop import btlog
 from consistnav_bt.interop.btcpp_export import export_tree, tree_nodes
 from consistnav_bt.tree import compile_file, load_registry
-from consistnav_bt.engine.tree.controls import Placeholder
 
 REGISTRY = load_registry(builtin=False, classes=[Placeholder])
 

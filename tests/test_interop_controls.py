@@ -11,8 +11,8 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from consistnav_bt.tree import TreeError, compile_text, load_registry
 from consistnav_bt.engine.tree.controls import Placeholder, RateController
+from consistnav_bt.tree import TreeError, compile_text, load_registry
 
 REGISTRY = load_registry(builtin=False, classes=[Placeholder])
 

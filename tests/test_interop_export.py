@@ -12,10 +12,10 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import btcpp_oracle as oracle
 import py_trees
 import pytest
 
-import btcpp_oracle as oracle
 from consistnav_bt import paths
 from consistnav_bt.cli import main
 from consistnav_bt.interop import btcpp_model as bm

@@ -13,16 +13,16 @@ import struct
 import sys
 import xml.etree.ElementTree as ET
 
+import btcpp_oracle as oracle
 import py_trees
 import pytest
 
-import btcpp_oracle as oracle
+from consistnav_bt.engine.tree.controls import Placeholder
 from consistnav_bt.errors import InputError
 from consistnav_bt.interop import btcpp_model as bm
 from consistnav_bt.interop.btcpp_export import export_tree, tree_nodes
 from consistnav_bt.interop.groot2 import Groot2Publisher
 from consistnav_bt.tree import compile_file, load_registry
-from consistnav_bt.engine.tree.controls import Placeholder
 
 REGISTRY = load_registry(builtin=False, classes=[Placeholder])
 

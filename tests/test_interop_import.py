@@ -15,11 +15,11 @@ import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import btcpp_oracle as oracle
 import pytest
 
-import btcpp_oracle as oracle
-from consistnav_bt.engine import blackboard
 from consistnav_bt.cli import main
+from consistnav_bt.engine import blackboard
 from consistnav_bt.interop import btcpp_model as bm
 from consistnav_bt.interop.btcpp_files import read_leaf_map, read_models
 from consistnav_bt.interop.btcpp_import import import_file

@@ -21,13 +21,13 @@ Where the tick granularity differs, the test says how and compares what still ho
 
 from __future__ import annotations
 
+import btcpp_oracle as oracle
 import py_trees
 import pytest
 
-import btcpp_oracle as oracle
+from consistnav_bt.engine.tree.controls import Placeholder
 from consistnav_bt.interop.btcpp_export import export_tree, tree_nodes
 from consistnav_bt.tree import compile_text, load_registry
-from consistnav_bt.engine.tree.controls import Placeholder
 
 REGISTRY = load_registry(builtin=False, classes=[Placeholder])
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from stack_synthetic import render, room
 
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.stack.mapping.frontiers import find_frontiers, frontier_mask
 from consistnav_bt.stack.mapping.occupancy import OccupancyMap
 from consistnav_bt.stack.mapping.value_map import ValueMap
-from consistnav_bt.interfaces import CameraSpec
-from stack_synthetic import render, room
 
 CAM = CameraSpec()
 

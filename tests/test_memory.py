@@ -3,17 +3,9 @@
 import numpy as np
 import pytest
 
-from consistnav_bt.algo.memory import (
-    CandidateMemory,
-    PCMConfig,
-    belief_update,
-    confidence_tier,
-    consistency_score,
-    failure_penalty,
-    negative_update,
-    observations,
-    position_update,
-)
+from consistnav_bt.algo.memory import (CandidateMemory, PCMConfig, belief_update, confidence_tier,
+                                       consistency_score, failure_penalty, negative_update,
+                                       observations, position_update)
 from consistnav_bt.interfaces import Detection
 
 W = dict(w_c=0.35, w_r=0.25, w_o=0.20, w_iota=0.20, w_f=0.50)

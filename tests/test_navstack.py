@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+from stack_synthetic import observation, room
+
+from consistnav_bt.interfaces import CameraSpec, Observation
 from consistnav_bt.stack.navigation import NavigationStack
 from consistnav_bt.stack.perception.noise import NoiseModel
 from consistnav_bt.stack.perception.simulated import SimulatedDetector
 from consistnav_bt.task import LEFT
-from consistnav_bt.interfaces import CameraSpec, Observation
-from stack_synthetic import observation, room
 
 CAM = CameraSpec()
 BOXES = room(6.0, 5.0) + [(1, (1.5, 1.0), (0.5, 0.5, 0.9), 0.3), (2, (-1.5, -1.0), (1.8, 0.9, 0.8), 0.0)]

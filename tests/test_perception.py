@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from stack_synthetic import observation, render
 
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.stack.perception.noise import NoiseConfigError, NoiseModel
-from consistnav_bt.task import lookalike_group
 from consistnav_bt.stack.perception.projection import project_mask
 from consistnav_bt.stack.perception.simulated import SimulatedDetector, instance_views
-from consistnav_bt.interfaces import CameraSpec
-from stack_synthetic import observation, render
+from consistnav_bt.task import lookalike_group
 
 CAM = CameraSpec()
 

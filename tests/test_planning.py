@@ -7,12 +7,8 @@ import math
 import numpy as np
 
 from consistnav_bt.stack.mapping.occupancy import OccupancyMap, Window
-from consistnav_bt.stack.planning.actions import (
-    action_towards,
-    blocked_cells_ahead,
-    follow_path,
-    heading_error,
-)
+from consistnav_bt.stack.planning.actions import (action_towards, blocked_cells_ahead, follow_path,
+                                                  heading_error)
 from consistnav_bt.stack.planning.geodesic import GeodesicNav, GeodesicPlanner
 from consistnav_bt.task import FORWARD, FORWARD_STEP_M, LEFT, RIGHT, TURN_ANGLE_RAD
 

@@ -6,9 +6,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from consistnav_bt.algo.memory import CandidateMemory, PCMConfig
 from consistnav_bt.engine import blackboard
 from consistnav_bt.stack.harness import Harness, Script, ScriptedObject
-from consistnav_bt.algo.memory import CandidateMemory, PCMConfig
 from consistnav_bt.tree import compile_file
 
 B_SPIN, B_R, FAILOVER_BUDGET, DOCK_RETRIES, SCAN = 6, 12, 3, 2, 12

@@ -6,17 +6,17 @@ of state-gated branches, each a sequence that starts with a state check.
 
 from __future__ import annotations
 
-import pytest
 import py_trees
+import pytest
 from py_trees.common import Status
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt import cli
-from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug import replay
 from consistnav_bt.debug.expressions import ExpressionError, matching_ticks, tokenize
 from consistnav_bt.debug.reader import read_snapshot
 from consistnav_bt.debug.recorder import SnapshotRecorder
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf
 
 #: step -> state the executive enters at that step (SEARCH before)
 SCRIPT = {2: "SUSPECT", 4: "APPROACH", 6: "VERIFY", 8: "FAILOVER", 9: "SEARCH"}

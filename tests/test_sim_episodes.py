@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.episodes import EpisodeSpec, evaluate_stop, sample_episodes
 from consistnav_bt.sim.generator import generate
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance
 from consistnav_bt.sim.grid import NavGrid
 from consistnav_bt.sim.spec import parse_spec
-from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.world import PyBulletWorld
 
 

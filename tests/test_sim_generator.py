@@ -5,8 +5,8 @@ import pytest
 from consistnav_bt.errors import InputError
 from consistnav_bt.sim.generator import generate
 from consistnav_bt.sim.grid import NavGrid, unreachable_rooms
-from consistnav_bt.task import TARGET_CATEGORIES as TARGETS
 from consistnav_bt.sim.spec import object_inside, object_wall_overlap
+from consistnav_bt.task import TARGET_CATEGORIES as TARGETS
 
 SEEDS = range(12)
 

@@ -7,13 +7,13 @@ import pybullet as pb
 import pytest
 
 from consistnav_bt.errors import InputError
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.generator import generate
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance
 from consistnav_bt.sim.grid import NavGrid
 from consistnav_bt.sim.spec import parse_spec
-from consistnav_bt.task import FORWARD, LEFT, RIGHT, STOP
-from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.sim.world import PyBulletWorld
+from consistnav_bt.task import FORWARD, LEFT, RIGHT, STOP
 
 ROOM = "name: box\nrooms:\n  - {name: a, type: living_room, rect: [0, 0, 6, 4]}\n"
 

@@ -24,13 +24,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from py_trees.common import Status
 
-from consistnav_bt.engine import blackboard
-from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.debug import format as fmt
+from consistnav_bt.debug.changes import fingerprint
 from consistnav_bt.debug.reader import SnapshotError, decompress_members, read_snapshot
 from consistnav_bt.debug.recorder import ChangeTracker, SnapshotRecorder
-from consistnav_bt.debug.changes import fingerprint
 from consistnav_bt.debug.summary import SAMPLE_ABOVE, summarise
+from consistnav_bt.engine import blackboard
+from consistnav_bt.engine.behaviour import Leaf
 from consistnav_bt.engine.loop import run_episode
 from consistnav_bt.interfaces import CameraSpec, Observation
 
@@ -887,11 +887,9 @@ def test_fast_memory_snapshot_equals_the_row_by_row_table_on_odd_values():
 def _executive_state_objects():
     """The small dataclasses the executive keeps on the blackboard, with varied field values."""
     from consistnav_bt.algo.executive import Pursuit
-    from consistnav_bt.interfaces import Detection
-    from consistnav_bt.algo.stability import RecoveryState, SpinBudget, StallTracker
-    from consistnav_bt.interfaces import Frontier
-
     from consistnav_bt.algo.memory import CandidateMemory
+    from consistnav_bt.algo.stability import RecoveryState, SpinBudget, StallTracker
+    from consistnav_bt.interfaces import Detection, Frontier
 
     rec = RecoveryState()
     rec.start(12, np.array([1.0, np.nan]), 3, float("inf"))

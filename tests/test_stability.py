@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from consistnav_bt.engine import blackboard
-from consistnav_bt.algo import states
 from consistnav_bt.algo import stability as st
+from consistnav_bt.algo import states
 from consistnav_bt.algo.executive import Pursuit
-from consistnav_bt.stack.harness import EuclideanNav, Harness, Script
 from consistnav_bt.algo.memory import CandidateMemory
+from consistnav_bt.engine import blackboard
+from consistnav_bt.stack.harness import EuclideanNav, Harness, Script
 from consistnav_bt.tree import compile_text
 
 OPEN = EuclideanNav(np.zeros(2), [], (-50, -50, 50, 50))

@@ -13,8 +13,8 @@ import pytest
 from py_trees.common import Status
 
 from consistnav_bt.engine.behaviour import Leaf, Param
-from consistnav_bt.tree import Diagnostic, TreeError, compile_file, compile_text, load_registry
 from consistnav_bt.engine.tree.diagnostics import CODES
+from consistnav_bt.tree import Diagnostic, TreeError, compile_file, compile_text, load_registry
 
 
 class AntiSpin(Leaf):

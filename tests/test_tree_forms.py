@@ -15,8 +15,8 @@ from py_trees.common import Status
 from consistnav_bt.engine import blackboard
 from consistnav_bt.engine.behaviour import Leaf, Param
 from consistnav_bt.engine.tree import builtins
-from consistnav_bt.tree import compile_text, load_registry
 from consistnav_bt.engine.tree.format import DECORATORS
+from consistnav_bt.tree import compile_text, load_registry
 
 
 class Probe(Leaf):

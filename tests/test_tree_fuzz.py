@@ -16,8 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from consistnav_bt import cli, paths
-from consistnav_bt.tree import TreeError, compile_text, load_registry
 from consistnav_bt.engine.tree.format import KEYWORDS
+from consistnav_bt.tree import TreeError, compile_text, load_registry
 
 TREES = paths.builtin("trees")
 SHIPPED = sorted(p for p in TREES.rglob("*.yaml") if "subtrees" not in p.relative_to(TREES).parts)

@@ -9,9 +9,9 @@ from py_trees.common import Status
 
 from consistnav_bt.algo import states
 from consistnav_bt.engine.behaviour import Leaf, Param
-from consistnav_bt.tree import TreeError, compile_text, load_registry
 from consistnav_bt.engine.tree.display import graph_dot, graph_text
 from consistnav_bt.engine.tree.graph import FORCED, TRANSITION
+from consistnav_bt.tree import TreeError, compile_text, load_registry
 
 
 class CommitGuard(Leaf):

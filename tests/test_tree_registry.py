@@ -9,8 +9,8 @@ import py_trees
 import pytest
 
 from consistnav_bt import paths
-from consistnav_bt.tree import compile_text, load_registry
 from consistnav_bt.engine.tree.registry import STANDARD, Registry
+from consistnav_bt.tree import compile_text, load_registry
 
 LEAF = '''\
 from py_trees.common import Status

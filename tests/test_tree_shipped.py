@@ -14,8 +14,8 @@ import pytest
 import yaml
 
 from consistnav_bt import paths
-from consistnav_bt.tree import compile_file, load_registry
 from consistnav_bt.engine.tree.schema import build_schema
+from consistnav_bt.tree import compile_file, load_registry
 
 TREES = paths.builtin("trees")
 ALL = sorted(TREES.rglob("*.yaml"))

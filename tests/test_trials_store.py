@@ -10,8 +10,8 @@ from consistnav_bt.errors import InputError
 from consistnav_bt.trials import identity as ident
 from consistnav_bt.trials.lock import FolderLock
 from consistnav_bt.trials.record import RECORD_FIELDS, EpisodeRecord
-from consistnav_bt.trials.store import (EPISODES_FILE, RUN_FILE, ResultStore, load_run,
-                                        read_jsonl, read_run_file)
+from consistnav_bt.trials.store import (EPISODES_FILE, RUN_FILE, ResultStore, load_run, read_jsonl,
+                                        read_run_file)
 
 
 def make_id(**changes):

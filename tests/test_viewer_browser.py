@@ -9,17 +9,18 @@ line saying so (``tests/conftest.py``).
 
 from __future__ import annotations
 
+import browser
 import pytest
 
-import browser
-
 pytestmark = pytest.mark.skipif(browser.missing() is not None, reason=f"viewer browser tests: {browser.missing()}")
+
+from viewer_snapshots import (lookalike_script, record_episode, record_harness,  # noqa: E402
+                              transitions)
 
 from consistnav_bt.cli import main  # noqa: E402
 from consistnav_bt.debug import format as fmt  # noqa: E402
 from consistnav_bt.debug import frames  # noqa: E402
 from consistnav_bt.debug.expressions import matching_ticks  # noqa: E402
-from viewer_snapshots import lookalike_script, record_episode, record_harness, transitions  # noqa: E402
 
 WHEN = "state == VERIFY and action == LEFT"
 

@@ -15,19 +15,19 @@ import re
 import cv2
 import numpy as np
 import pytest
+from viewer_snapshots import ROOT, lookalike_script, record_harness, transitions
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt.cli import main
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug import frames
 from consistnav_bt.debug.expressions import matching_ticks
 from consistnav_bt.debug.reader import read_snapshot
 from consistnav_bt.debug.summary import summarise
+from consistnav_bt.engine import blackboard
+from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.stack.harness import Harness, crowded_script
 from consistnav_bt.stack.mapping.occupancy import OccupancyMap
-from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.viewer.page import page_data
-from viewer_snapshots import ROOT, lookalike_script, record_harness, transitions
 
 V1_KEYS = {"tick", "step", "state", "action", "status", "changed", "removed"}
 
@@ -155,8 +155,8 @@ def test_every_candidate_and_every_frontier_is_kept(tmp_path):
 
 def test_the_candidate_rows_fold_to_the_memory_at_every_tick(tmp_path):
     """Every tick, the table folded from the recorded rows equals the memory's whole table."""
-    from consistnav_bt.tree import compile_file
     from consistnav_bt.debug.recorder import SnapshotRecorder
+    from consistnav_bt.tree import compile_file
 
     compiled = compile_file(ROOT / "trees" / "consistnav.yaml")
     path = tmp_path / "fold.snap.jsonl.gz"

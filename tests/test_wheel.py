@@ -95,8 +95,8 @@ def test_the_wheel_carries_the_viewer_script_and_style(installed, tmp_path):
     which only package-data puts in the wheel."""
     import py_trees
 
-    from consistnav_bt.engine import blackboard
     from consistnav_bt.debug.recorder import SnapshotRecorder
+    from consistnav_bt.engine import blackboard
 
     tree = py_trees.trees.BehaviourTree(py_trees.composites.Sequence("s", memory=False, children=[
         py_trees.behaviours.Success("a")]))

@@ -43,10 +43,10 @@ def record_episode(path: Path, steps: int = 30, seed: int = 1, target: str = "to
                    on_tick=None) -> Snapshot:
     """Record ``steps`` ticks of a real pybullet episode at the frames level."""
     from consistnav_bt.engine.loop import run_episode
-    from consistnav_bt.stack.navigation import NavigationStack
-    from consistnav_bt.sim.generator import generate
     from consistnav_bt.interfaces import CameraSpec
+    from consistnav_bt.sim.generator import generate
     from consistnav_bt.sim.world import PyBulletWorld
+    from consistnav_bt.stack.navigation import NavigationStack
     from consistnav_bt.tree import compile_file
 
     scene = generate(seed)

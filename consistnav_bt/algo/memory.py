@@ -56,7 +56,6 @@ from consistnav_bt.algo.belief import (  # noqa: F401 (the equations, re-exporte
     belief_update, confidence_tier, consistency_score, failure_penalty, negative_update,
     position_update)
 
-
 # --------------------------------------------------------------------------------------
 # Configuration
 # --------------------------------------------------------------------------------------

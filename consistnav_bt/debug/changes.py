@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from consistnav_bt.debug.summary import (_HANDLERS, SAMPLE_SIZE, SMALL_ARRAY, SUMMARY_ONLY, _DataclassHandler,
-                                         instance_attr)
+from consistnav_bt.debug.summary import (_HANDLERS, SAMPLE_SIZE, SMALL_ARRAY, SUMMARY_ONLY,
+                                         _DataclassHandler, instance_attr)
 
 #: Same-object arrays up to this many bytes are compared by a CRC of all their bytes.
 EXACT_FINGERPRINT_BYTES = 131_072

@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 
-
 #: At most this many items of a list in a snapshot() table (json_safe).
 MAX_SAFE_ITEMS = 256
 

@@ -84,13 +84,13 @@ import msgspec
 import numpy as np
 import py_trees
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt.debug import format as fmt
-from consistnav_bt.debug.frames import ViewCapture, recording_info
 from consistnav_bt.debug.changes import content_token, fingerprint
+from consistnav_bt.debug.frames import ViewCapture, recording_info
 from consistnav_bt.debug.jsonsafe import json_float
-from consistnav_bt.debug.summary import (MAX_STR, SUMMARY_ONLY, ArrayCapture, _plain_attrs, capture_array,
-                                         finish_captures, instance_attr, summarise)
+from consistnav_bt.debug.summary import (MAX_STR, SUMMARY_ONLY, ArrayCapture, _plain_attrs,
+                                         capture_array, finish_captures, instance_attr, summarise)
+from consistnav_bt.engine import blackboard
 
 
 class _TickVisitor(py_trees.visitors.VisitorBase):

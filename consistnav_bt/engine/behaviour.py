@@ -51,8 +51,8 @@ from typing import Any, ClassVar
 import py_trees
 from py_trees.common import Access
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt.algo import states
+from consistnav_bt.engine import blackboard
 
 _TYPE_NAMES = {float: "float", int: "int", bool: "bool", str: "str", list: "list"}
 

@@ -16,8 +16,8 @@ import py_trees
 
 from consistnav_bt.engine import blackboard
 from consistnav_bt.errors import ConsistNavError
-from consistnav_bt.task import ACTIONS, STOP
 from consistnav_bt.interfaces import Observation
+from consistnav_bt.task import ACTIONS, STOP
 
 
 class EpisodeError(ConsistNavError):

@@ -41,10 +41,10 @@ from typing import Any, Callable
 import py_trees
 from py_trees.common import ParallelPolicy
 
-from consistnav_bt.interop import btcpp_model as bm
-from consistnav_bt.interop.xmlwriter import Element, comment, render
 from consistnav_bt.engine.tree import builtins as engine_leaves
 from consistnav_bt.engine.tree.registry import Registry, display_path
+from consistnav_bt.interop import btcpp_model as bm
+from consistnav_bt.interop.xmlwriter import Element, comment, render
 
 #: ``view(node) -> "S" | "F" | "R" | None`` for one tick; ``view.before(node)`` the tick before.
 StatusFn = Callable[[Any], "str | None"]

@@ -19,11 +19,12 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from consistnav_bt.interop import btcpp_model as bm
-from consistnav_bt.interop.xmlread import XElem, XmlError, parse
 from consistnav_bt.engine.tree.diagnostics import Diagnostic, Diagnostics, TreeError, did_you_mean
 from consistnav_bt.engine.tree.registry import Registry, display_path
-from consistnav_bt.engine.tree.source import Map, Scalar, parse as parse_yaml
+from consistnav_bt.engine.tree.source import Map, Scalar
+from consistnav_bt.engine.tree.source import parse as parse_yaml
+from consistnav_bt.interop import btcpp_model as bm
+from consistnav_bt.interop.xmlread import XElem, XmlError, parse
 
 
 @dataclass

@@ -24,14 +24,15 @@ from pathlib import Path
 from typing import Any
 
 from consistnav_bt.engine.behaviour import Param
+from consistnav_bt.engine.tree.diagnostics import Diagnostic, Diagnostics, TreeError, did_you_mean
+from consistnav_bt.engine.tree.format import DECORATORS
+from consistnav_bt.engine.tree.registry import Registry
 from consistnav_bt.interop import btcpp_model as bm
 from consistnav_bt.interop.btcpp_files import V3_ALIASES, Doc, Documents
-from consistnav_bt.interop.btcpp_subtrees import SubtreeParams, truthy as _truthy
+from consistnav_bt.interop.btcpp_subtrees import SubtreeParams
+from consistnav_bt.interop.btcpp_subtrees import truthy as _truthy
 from consistnav_bt.interop.tree_yaml import FlowMap, Ref, dump, snake
 from consistnav_bt.interop.xmlread import XElem
-from consistnav_bt.engine.tree.format import DECORATORS
-from consistnav_bt.engine.tree.diagnostics import Diagnostic, Diagnostics, TreeError, did_you_mean
-from consistnav_bt.engine.tree.registry import Registry
 
 _EXPLICIT = ("Action", "Condition", "Control", "Decorator", "SubTree")
 #: Nodes nested deeper than this are refused: each level is three levels of tree YAML, and

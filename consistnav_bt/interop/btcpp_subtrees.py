@@ -24,11 +24,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from consistnav_bt.engine.behaviour import Param
+from consistnav_bt.engine.tree.diagnostics import Diagnostics
 from consistnav_bt.interop import btcpp_model as bm
 from consistnav_bt.interop.btcpp_files import _iter
 from consistnav_bt.interop.tree_yaml import Ref, snake
 from consistnav_bt.interop.xmlread import XElem
-from consistnav_bt.engine.tree.diagnostics import Diagnostics
 
 _SKIP = object()
 

@@ -40,11 +40,11 @@ from typing import Iterable
 
 from consistnav_bt.debug import format as fmt
 from consistnav_bt.debug.reader import Snapshot, SnapshotError, read_snapshot
+from consistnav_bt.engine.tree.diagnostics import TreeError
+from consistnav_bt.engine.tree.registry import Registry, load_registry
 from consistnav_bt.interop.btcpp_export import export_tree, tree_nodes
 from consistnav_bt.interop.runtime import Instance, Transitions, View
 from consistnav_bt.tree import compile_file
-from consistnav_bt.engine.tree.diagnostics import TreeError
-from consistnav_bt.engine.tree.registry import Registry, load_registry
 
 MAGIC = b"BTCPP4-FileLogger2"
 VERSION = 1

@@ -16,10 +16,10 @@ import sys
 from pathlib import Path
 
 from consistnav_bt import paths
-from consistnav_bt.outputs import check_output, write_output
 from consistnav_bt.engine.tree.cli import parse_set
 from consistnav_bt.engine.tree.compiler import compile_file
 from consistnav_bt.engine.tree.registry import load_registry
+from consistnav_bt.outputs import check_output, write_output
 
 
 def register(subparsers) -> None:

@@ -45,11 +45,11 @@ from typing import Any, Iterable, Mapping
 
 from py_trees.common import Status
 
+from consistnav_bt.engine.tree.registry import Registry, load_registry
 from consistnav_bt.errors import InputError
 from consistnav_bt.interop.btcpp_export import XDoc, export_tree, tree_nodes
 from consistnav_bt.interop.msgpack import packb
 from consistnav_bt.interop.runtime import Instance, Transitions, View
-from consistnav_bt.engine.tree.registry import Registry, load_registry
 
 PROTOCOL = 2
 DEFAULT_PORT = 1667

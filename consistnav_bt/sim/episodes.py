@@ -40,9 +40,9 @@ import numpy as np
 from consistnav_bt.errors import InputError
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance, segments_blocked
 from consistnav_bt.sim.grid import NavGrid, distance_to_cells
-from consistnav_bt.task import TARGET_CATEGORIES as TARGETS
 from consistnav_bt.sim.spec import SceneSpec
 from consistnav_bt.task import AGENT_RADIUS_M, CAMERA_HEIGHT_M, MAX_STEPS, SUCCESS_DISTANCE_M
+from consistnav_bt.task import TARGET_CATEGORIES as TARGETS
 
 #: The largest distance a protocol key may name (m): no scene is larger than this a side
 #: (:data:`~consistnav_bt.sim.spec.MAX_SCENE_SIDE`).

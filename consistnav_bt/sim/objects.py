@@ -28,7 +28,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from consistnav_bt.task import CATEGORIES, DISTRACTORS, TARGET_CATEGORIES  # noqa: F401 (re-exported)
+from consistnav_bt.task import (CATEGORIES, DISTRACTORS,  # noqa: F401 (re-exported)
+                                TARGET_CATEGORIES)
 
 #: The categories are the task's (:mod:`consistnav_bt.task`); this module says how each is built.
 TARGETS = TARGET_CATEGORIES

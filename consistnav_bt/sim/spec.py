@@ -372,7 +372,8 @@ def make_spec(name: str, rooms, walls, doors, objects, wall_height=DEFAULT_WALL_
 
 # --- the YAML loader (its own module; re-exported here, where callers have always found it)
 
-from consistnav_bt.sim.spec_loader import SpecError, load_spec, parse_spec, spec_from_dict  # noqa: E402
+from consistnav_bt.sim.spec_loader import (SpecError, load_spec, parse_spec,  # noqa: E402
+                                           spec_from_dict)
 
 __all__ = ["MAX_SCENE_SIDE", "ROOM_TYPES", "DoorSpec", "ObjectSpec", "RoomSpec", "SceneSpec", "SpecError",
            "WallSpec", "build_wall_segments", "compute_bounds", "door_line", "load_spec", "make_spec",

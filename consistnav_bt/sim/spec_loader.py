@@ -23,14 +23,15 @@ from typing import Any
 import yaml
 
 from consistnav_bt.diagnostics import DiagnosticInputError, Diagnostics, did_you_mean
-from consistnav_bt.task import CATEGORIES
 from consistnav_bt.sim.objects import DEFAULT_ELEVATION, DEFAULT_SIZE, PALETTE
-from consistnav_bt.sim.spec import (
-    DEFAULT_DOOR_WIDTH, DEFAULT_WALL_HEIGHT, DEFAULT_WALL_THICKNESS, MAX_SCENE_SIDE, ROOM_TYPES, _TOL,
-    DoorSpec, ObjectSpec, RoomSpec, SceneSpec, WallSpec, _wall_lines, compute_bounds, door_line, make_spec,
-    object_inside, object_wall_overlap)
-from consistnav_bt.task import AGENT_RADIUS_M
-from consistnav_bt.yaml_source import SPEC_CODES, Map, Scalar, Seq, Value, describe, parse, quote, read_source
+from consistnav_bt.sim.spec import (_TOL, DEFAULT_DOOR_WIDTH, DEFAULT_WALL_HEIGHT,
+                                    DEFAULT_WALL_THICKNESS, MAX_SCENE_SIDE, ROOM_TYPES, DoorSpec,
+                                    ObjectSpec, RoomSpec, SceneSpec, WallSpec, _wall_lines,
+                                    compute_bounds, door_line, make_spec, object_inside,
+                                    object_wall_overlap)
+from consistnav_bt.task import AGENT_RADIUS_M, CATEGORIES
+from consistnav_bt.yaml_source import (SPEC_CODES, Map, Scalar, Seq, Value, describe, parse, quote,
+                                       read_source)
 
 _TOP_KEYS = ("version", "name", "wall_height", "wall_thickness", "bounds", "rooms", "walls",
              "doors", "objects", "start", "generator")

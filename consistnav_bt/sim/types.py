@@ -10,9 +10,9 @@ from __future__ import annotations
 import warnings
 
 from consistnav_bt.interfaces import CameraSpec, Observation, World  # noqa: F401
-from consistnav_bt.task import (  # noqa: F401
-    ACTIONS, AGENT_RADIUS_M, CAMERA_HEIGHT_M, DEPTH_MAX_M, DEPTH_MIN_M, FORWARD, FORWARD_STEP_M,
-    HFOV_DEG, LEFT, MAX_STEPS, RIGHT, STOP, SUCCESS_DISTANCE_M, TURN_ANGLE_RAD)
+from consistnav_bt.task import (ACTIONS, AGENT_RADIUS_M, CAMERA_HEIGHT_M, DEPTH_MAX_M,  # noqa: F401
+                                DEPTH_MIN_M, FORWARD, FORWARD_STEP_M, HFOV_DEG, LEFT, MAX_STEPS,
+                                RIGHT, STOP, SUCCESS_DISTANCE_M, TURN_ANGLE_RAD)
 
 warnings.warn("consistnav_bt.sim.types is deprecated: import actions and protocol constants from "
               "consistnav_bt.task, and CameraSpec, Observation, World from consistnav_bt.interfaces",

@@ -36,20 +36,12 @@ import sys
 import numpy as np
 
 from consistnav_bt.errors import InputError
+from consistnav_bt.interfaces import CameraSpec, Observation
 from consistnav_bt.sim import objects as objlib
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance, segment_boxes_distance
 from consistnav_bt.sim.spec import ObjectSpec, SceneSpec
-from consistnav_bt.task import (
-    AGENT_RADIUS_M,
-    FORWARD,
-    FORWARD_STEP_M,
-    LEFT,
-    RIGHT,
-    STOP,
-    TURN_ANGLE_RAD,
-)
-from consistnav_bt.interfaces import CameraSpec, Observation
-
+from consistnav_bt.task import (AGENT_RADIUS_M, FORWARD, FORWARD_STEP_M, LEFT, RIGHT, STOP,
+                                TURN_ANGLE_RAD)
 
 
 def _import_pybullet():

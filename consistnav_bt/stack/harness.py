@@ -40,19 +40,9 @@ from typing import Callable, Sequence
 import numpy as np
 
 from consistnav_bt.engine.loop import LoopResult, run_episode
-from consistnav_bt.interfaces import Detection
-from consistnav_bt.task import (
-    ACTIONS,
-    AGENT_RADIUS_M,
-    FORWARD,
-    FORWARD_STEP_M,
-    LEFT,
-    RIGHT,
-    STOP,
-    TURN_ANGLE_RAD,
-)
-from consistnav_bt.interfaces import CameraSpec, Observation
-from consistnav_bt.interfaces import Frontier
+from consistnav_bt.interfaces import CameraSpec, Detection, Frontier, Observation
+from consistnav_bt.task import (ACTIONS, AGENT_RADIUS_M, FORWARD, FORWARD_STEP_M, LEFT, RIGHT, STOP,
+                                TURN_ANGLE_RAD)
 
 Rect = tuple[float, float, float, float]
 

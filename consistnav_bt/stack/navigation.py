@@ -36,18 +36,16 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from consistnav_bt.interfaces import CameraSpec, Detection, Detector, Frontier, Observation
 from consistnav_bt.stack.mapping.frontiers import frontiers_in_window
 from consistnav_bt.stack.mapping.occupancy import OccupancyMap
 from consistnav_bt.stack.mapping.value_map import ValueMap
-from consistnav_bt.interfaces import Detection, Detector
 from consistnav_bt.stack.perception.noise import NoiseModel
 from consistnav_bt.stack.perception.projection import box_mask, project_mask
 from consistnav_bt.stack.perception.simulated import SimulatedDetector
 from consistnav_bt.stack.planning.actions import blocked_cells_ahead, follow_path
 from consistnav_bt.stack.planning.geodesic import GeodesicNav, GeodesicPlanner
 from consistnav_bt.task import AGENT_RADIUS_M, LEFT
-from consistnav_bt.interfaces import CameraSpec, Observation
-from consistnav_bt.interfaces import Frontier
 
 #: The stack's mapping and planning params and their defaults (documented in docs/stack.md).
 DEFAULTS: dict[str, Any] = {

@@ -57,8 +57,8 @@ from typing import Any, Callable, Iterable
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.trials.parent import die_with_parent
-from consistnav_bt.trials.worker import (EpisodeContext, EpisodeFn, dead_worker_record,
-                                         run_guarded, timeout_record, warm_up_worker)
+from consistnav_bt.trials.worker import (EpisodeContext, EpisodeFn, dead_worker_record, run_guarded,
+                                         timeout_record, warm_up_worker)
 
 OnResult = Callable[[dict], None]
 

@@ -22,9 +22,9 @@ from consistnav_bt import paths
 from consistnav_bt.errors import InputError
 from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import report as reporting
+from consistnav_bt.trials import run_trial
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
 from consistnav_bt.trials.lock import FolderLock
-from consistnav_bt.trials import run_trial
 from consistnav_bt.trials.runner import SNAPSHOT_MODES
 
 
@@ -215,8 +215,8 @@ def cmd_report(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from consistnav_bt.trials.render import render_episode
     from consistnav_bt.trials import load_run
+    from consistnav_bt.trials.render import render_episode
 
     _, records = load_run(args.dir)
     record = next((r for r in records if r["episode_id"] == args.episode_id), None)

@@ -84,8 +84,8 @@ def worker_registry(home: str | None) -> Any:
 def warm_up(context: Any) -> None:
     """Import the simulator and load the registry before the first episode (called once by
     each worker), so that cost (about 0.7 s) is not billed to an episode's setup."""
-    import consistnav_bt.stack.navigation  # noqa: F401
     import consistnav_bt.sim.world  # noqa: F401
+    import consistnav_bt.stack.navigation  # noqa: F401
 
     worker_registry(getattr(context, "home", None))
 

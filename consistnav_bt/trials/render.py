@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from consistnav_bt.errors import InputError
 from consistnav_bt.algo.states import STATES
+from consistnav_bt.errors import InputError
 from consistnav_bt.outputs import check_output
 from consistnav_bt.trials.trace import read_trace
 

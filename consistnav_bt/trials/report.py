@@ -22,11 +22,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import analysis
 from consistnav_bt.trials.causes import CAUSES, LABELS
 from consistnav_bt.trials.metrics import per_category, summarize
 from consistnav_bt.trials.record import EPISODE_TIMEOUT, error_kind
-from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials.store import load_run, write_json_atomic
 
 

@@ -36,10 +36,10 @@ from typing import Any
 
 from consistnav_bt import paths
 from consistnav_bt.diagnostics import DiagnosticInputError, Diagnostics, did_you_mean
-from consistnav_bt.stack.perception.noise import knob_problems
 from consistnav_bt.sim.catalog import GENERATORS
 from consistnav_bt.sim.episodes import PROTOCOL, protocol_problems
 from consistnav_bt.sim.generator import DEFAULT_PARAMS, param_problems
+from consistnav_bt.stack.perception.noise import knob_problems
 from consistnav_bt.task import MAX_STEPS, SUCCESS_DISTANCE_M, TARGET_CATEGORIES
 from consistnav_bt.yaml_source import (SUITE_CODES, Map, Scalar, Seq, Value, describe, parse, quote,
                                        read_source)

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from consistnav_bt.trials.plan import derive_seed, scene_labels
 from consistnav_bt.task import TARGET_CATEGORIES
+from consistnav_bt.trials.plan import derive_seed, scene_labels
 from consistnav_bt.trials.suite import Suite
 
 

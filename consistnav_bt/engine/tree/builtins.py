@@ -27,8 +27,8 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Status
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt.algo import states
+from consistnav_bt.engine import blackboard
 from consistnav_bt.engine.behaviour import Leaf, Param
 
 

@@ -22,16 +22,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-
 from consistnav_bt import paths
-
-from consistnav_bt.outputs import check_output, write_output
 from consistnav_bt.engine.tree import display
 from consistnav_bt.engine.tree.compiler import compile_file
 from consistnav_bt.engine.tree.diagnostics import COMMAND_LINE, Diagnostics, TreeError
-from consistnav_bt.yaml_source import parse as parse_yaml
 from consistnav_bt.engine.tree.registry import load_registry
 from consistnav_bt.engine.tree.schema import build_schema
+from consistnav_bt.outputs import check_output, write_output
+from consistnav_bt.yaml_source import parse as parse_yaml
 
 
 def parse_set(text: str) -> tuple[str, Any]:

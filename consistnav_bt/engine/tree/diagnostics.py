@@ -21,8 +21,9 @@ with suites and scene specs; this module keeps the tree format's error codes and
 
 from __future__ import annotations
 
-from consistnav_bt.diagnostics import COMMAND_LINE, Diagnostic, DiagnosticError, did_you_mean, one_line
+from consistnav_bt.diagnostics import COMMAND_LINE, Diagnostic, DiagnosticError
 from consistnav_bt.diagnostics import Diagnostics as _Diagnostics
+from consistnav_bt.diagnostics import did_you_mean, one_line
 from consistnav_bt.yaml_source import MAX_BYTES, MAX_DEPTH, MAX_NODES
 
 __all__ = ["CODES", "COMMAND_LINE", "Diagnostic", "DiagnosticError", "Diagnostics", "TreeError",

@@ -18,8 +18,8 @@ import subprocess
 import py_trees
 
 from consistnav_bt.algo import states
-from consistnav_bt.errors import ConsistNavError
 from consistnav_bt.engine.tree.graph import FORCED, TRANSITION, StateGraph
+from consistnav_bt.errors import ConsistNavError
 
 
 class GraphvizMissing(ConsistNavError):

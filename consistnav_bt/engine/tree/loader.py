@@ -29,7 +29,8 @@ from consistnav_bt.engine.behaviour import Param
 from consistnav_bt.engine.tree.diagnostics import COMMAND_LINE, Diagnostics, did_you_mean
 from consistnav_bt.engine.tree.format import PARAM_NAME, REF, TOP_KEYS, TREE_NAME, VERSION
 from consistnav_bt.paths import display_path
-from consistnav_bt.yaml_source import TREE_CODES, Map, Scalar, Seq, Value, describe, parse, read_source
+from consistnav_bt.yaml_source import (TREE_CODES, Map, Scalar, Seq, Value, describe, parse,
+                                       read_source)
 
 
 class _Bad:

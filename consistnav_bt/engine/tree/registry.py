@@ -47,13 +47,13 @@ from typing import Any, Callable, Iterable
 import py_trees
 from py_trees.common import ComparisonExpression, Status
 
-from consistnav_bt.engine import blackboard
 from consistnav_bt import paths
-from consistnav_bt.paths import display_path  # noqa: F401 (re-exported: diagnostics use it)
 from consistnav_bt.algo import states
+from consistnav_bt.engine import blackboard
 from consistnav_bt.engine.behaviour import Leaf, Param
 from consistnav_bt.engine.tree import controls
 from consistnav_bt.engine.tree.diagnostics import Diagnostic
+from consistnav_bt.paths import display_path  # noqa: F401 (re-exported: diagnostics use it)
 
 #: Type names are CamelCase (composite and decorator keywords are lower-case).
 TYPE_NAME = re.compile(r"^[A-Z][A-Za-z0-9]*$")

@@ -17,8 +17,8 @@ from typing import Any
 
 from consistnav_bt.algo import states
 from consistnav_bt.engine.behaviour import Param
-from consistnav_bt.engine.tree.format import COMPOSITE_SETTINGS, DECORATORS, REF, TREE_NAME
 from consistnav_bt.engine.tree.controls import CONTROLS
+from consistnav_bt.engine.tree.format import COMPOSITE_SETTINGS, DECORATORS, REF, TREE_NAME
 from consistnav_bt.engine.tree.registry import Registry
 
 DIALECT = "https://json-schema.org/draft/2020-12/schema"

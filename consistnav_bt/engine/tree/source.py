@@ -15,8 +15,8 @@ a recursive alias are ``bad-structure``; a bound passed is ``yaml-too-large``.
 from __future__ import annotations
 
 from consistnav_bt.yaml_source import (MAX_BYTES, MAX_DEPTH, MAX_NODES, TREE_CODES, Map,
-                                       PositionedReader, Scalar, Seq, Value, describe, parse,
-                                       quote, read_source)
+                                       PositionedReader, Scalar, Seq, Value, describe, parse, quote,
+                                       read_source)
 
 __all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "TREE_CODES", "Map", "PositionedReader",
            "Scalar", "Seq", "Value", "describe", "parse", "quote", "read_source"]

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from consistnav_bt.stack.perception.projection import pixel_rays, to_world, valid_depth
 from consistnav_bt.interfaces import CameraSpec
+from consistnav_bt.stack.perception.projection import pixel_rays, to_world, valid_depth
 
 
 @dataclass(frozen=True)

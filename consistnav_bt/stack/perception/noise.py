@@ -54,6 +54,7 @@ from typing import Any, Mapping, NamedTuple
 from consistnav_bt.errors import InputError
 from consistnav_bt.task import CATEGORIES, lookalike_group
 
+
 class NoiseConfigError(InputError):
     """A bad ``perception:`` knob: unknown name or a value out of range, in one line."""
 

@@ -27,10 +27,9 @@ from typing import Mapping
 import numpy as np
 from scipy import ndimage
 
-from consistnav_bt.interfaces import Detection
+from consistnav_bt.interfaces import CameraSpec, Detection, Observation
 from consistnav_bt.stack.perception.noise import NoiseModel
 from consistnav_bt.stack.perception.projection import pixel_rays, valid_depth
-from consistnav_bt.interfaces import CameraSpec, Observation
 
 
 @dataclass
