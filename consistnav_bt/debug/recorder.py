@@ -64,6 +64,15 @@ Example::
     with SnapshotRecorder("runs/ep3.snap.jsonl.gz", compiled, meta={"episode": "ep3", "seed": 7}) as rec:
         result = run_episode(compiled.tree, world, stack, target, on_tick=rec.on_tick)
 
+A sink: the lines as they are made
+    ``sink=`` takes an object with ``header(dict)``, ``tick(dict)`` and ``end(dict)``, called
+    with each line as it is made (the tick lines complete, their array summaries computed
+    at once rather than at the next flush): the trial's tick feed
+    (:mod:`consistnav_bt.trials.feed`) sends them to the live viewer and Groot2. With
+    ``path=None`` nothing is written, the sink alone gets the lines. A sink that raises is
+    dropped (:attr:`SnapshotRecorder.sink_error` says why); recording goes on. Without a sink
+    a tick costs one ``is None`` test more.
+
 The frames level
     ``frames=True`` adds to every tick line a ``view`` object with what the viewer page
     draws: the camera frame (a 160-pixel-wide JPEG), the detection boxes, the map's changed
@@ -76,15 +85,14 @@ from __future__ import annotations
 
 import os
 import time
-import zlib
 from pathlib import Path
 from typing import Any
 
-import msgspec
 import numpy as np
 import py_trees
 
 from consistnav_bt.debug import format as fmt
+from consistnav_bt.debug import lines
 from consistnav_bt.debug.changes import content_token, fingerprint
 from consistnav_bt.debug.frames import ViewCapture, recording_info
 from consistnav_bt.debug.jsonsafe import json_float
@@ -350,7 +358,7 @@ class SnapshotRecorder:
 
     Args:
         path: the file to write (parent folders are created); ``.snap.jsonl.gz`` by
-            convention.
+            convention. None: write no file (for a ``sink`` alone).
         tree: a :class:`py_trees.trees.BehaviourTree`, or a compiled tree (anything with a
             ``.tree`` BehaviourTree, such as :func:`consistnav_bt.tree.compile_file`'s
             result, whose ``.sources`` and ``.name`` are then used as defaults).
@@ -362,14 +370,15 @@ class SnapshotRecorder:
         level: gzip compression level, 1 (fast) to 9 (small).
         frames: record the viewer's ``view`` on every tick (camera frames, map deltas, every
             frontier and candidate; see :mod:`consistnav_bt.debug.frames`).
+        sink: gets every line as it is made (see the module docstring).
 
     Use :meth:`attach` / :meth:`close`, or the recorder as a context manager.
     """
 
-    def __init__(self, path: str | os.PathLike, tree: Any, sources: dict[str, str] | None = None,
+    def __init__(self, path: str | os.PathLike | None, tree: Any, sources: dict[str, str] | None = None,
                  meta: dict[str, Any] | None = None, *, post_tick: bool = True,
                  flush_every: int = 50, flush_seconds: float = 2.0, level: int = 1,
-                 frames: bool = False):
+                 frames: bool = False, sink: Any = None):
         compiled_name = None
         if not isinstance(tree, py_trees.trees.BehaviourTree) and isinstance(
                 getattr(tree, "tree", None), py_trees.trees.BehaviourTree):
@@ -382,9 +391,12 @@ class SnapshotRecorder:
                             f"got {type(tree).__name__}")
         if flush_every < 1:
             raise ValueError("flush_every must be at least 1")
-        self.path = Path(path)
+        self.path = None if path is None else Path(path)
         #: Where the file is written until :meth:`close` renames it to :attr:`path`.
-        self.partial_path = self.path.with_name(f"{self.path.name}.part{os.getpid()}")
+        self.partial_path = None if path is None else self.path.with_name(f"{self.path.name}.part{os.getpid()}")
+        self._sink = sink
+        #: Why the sink was dropped (it raised), or None.
+        self.sink_error: str | None = None
         self.tree = tree
         self.sources = {str(k): str(v) for k, v in (sources or {}).items()}
         self.meta = dict(meta or {})
@@ -431,10 +443,13 @@ class SnapshotRecorder:
             raise RuntimeError(f"snapshot recorder for {self.path} is closed")
         if self._attached:
             return self
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.partial_path, "wb")
-        self._file.write(_gzip_member(_line(self.header()), self.level))
-        self._file.flush()
+        header = self.header()
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.partial_path, "wb")
+            self._file.write(_gzip_member(_line(header), self.level))
+            self._file.flush()
+        self._emit("header", header)
         self._last_flush = time.monotonic()
         self.tree.visitors.append(self._visitor)
         if self.post_tick:
@@ -454,6 +469,9 @@ class SnapshotRecorder:
         end: dict[str, Any] = {"end": True, "ticks": self.ticks}
         if error is not None:
             end["error"] = f"{type(error).__name__}: {error}"[:200]
+        self._emit("end", end)
+        if self._file is None:
+            return
         self._buffer.append(end)
         try:
             self.flush()
@@ -468,7 +486,8 @@ class SnapshotRecorder:
         """Close and delete the file (e.g. ``--snapshots failures`` after a success)."""
         if self._closed or not self._attached:
             self.close()
-            self.path.unlink(missing_ok=True)
+            if self.path is not None:
+                self.path.unlink(missing_ok=True)
             return
         self.close(keep=False)
 
@@ -500,7 +519,7 @@ class SnapshotRecorder:
         computed at the next flush (until then they are ``ArrayCapture`` placeholders); the
         dict is complete after :meth:`flush` or :meth:`close`.
         """
-        if not self._visitor.fresh or self._file is None or self._closed:
+        if not self._visitor.fresh or not self._attached or self._closed:
             return None
         self._visitor.fresh = False
         store = blackboard.storage()
@@ -528,11 +547,26 @@ class SnapshotRecorder:
             view = self._view.capture(store)
             if view is not None:
                 line["view"] = view
-        self._buffer.append(line)
         self.ticks += 1
+        if self._sink is not None:
+            self._tracker.finish()
+            self._emit("tick", _finished(line))
+        if self._file is None:
+            return line
+        self._buffer.append(line)
         if len(self._buffer) >= self.flush_every or time.monotonic() - self._last_flush >= self.flush_seconds:
             self.flush()
         return line
+
+    def _emit(self, kind: str, obj: dict[str, Any]) -> None:
+        """Hand a line to the sink; a sink that raises is dropped (see the module docstring)."""
+        if self._sink is None:
+            return
+        try:
+            getattr(self._sink, kind)(obj)
+        except Exception as exc:  # noqa: BLE001 - a sink must never stop the recording
+            self.sink_error = f"{kind}: {type(exc).__name__}: {exc}"[:200]
+            self._sink = None
 
     def flush(self) -> None:
         """Write the buffered ticks as one complete gzip member and flush the file.
@@ -560,41 +594,5 @@ def _finished(line: dict[str, Any]) -> dict[str, Any]:
     return line
 
 
-def _gzip_member(data: bytes, level: int) -> bytes:
-    comp = zlib.compressobj(level, zlib.DEFLATED, 31)
-    return comp.compress(data) + comp.flush()
-
-
-def _enc_hook(obj: Any) -> Any:
-    """What msgspec cannot encode by itself: subclasses of str, int and float (a user's
-    ``class Label(str)``, an ``int`` subclass), written as the standard library's ``json``
-    writes them (their plain value); anything else is a TypeError, as with ``json``."""
-    if isinstance(obj, str):
-        return str.__str__(obj)
-    if isinstance(obj, int):
-        return int.__int__(obj)
-    if isinstance(obj, float):
-        x = float.__float__(obj)
-        if x - x != 0.0:  # as json's allow_nan=False (summaries spell these as strings)
-            raise ValueError("Out of range float values are not JSON compliant")
-        return x
-    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
-
-
-#: One encoder for every line (msgspec: compact, UTF-8, keys in insertion order). Summaries
-#: are plain JSON by construction (str keys, no NaN: non-finite floats are strings), so the
-#: lines decode to exactly what ``json.dumps`` would have written; only the spelling of
-#: some floats differs (``1e16`` for ``1e+16``, ``1.5e-7`` for ``1.5e-07``, ``0.00001`` for
-#: ``1e-05``), the same numbers to any JSON reader.
-_ENCODER = msgspec.json.Encoder(enc_hook=_enc_hook)
-
-
-def _line(obj: dict[str, Any]) -> bytes:
-    return _ENCODER.encode(obj) + b"\n"
-
-
-def _lines(objs: list[dict[str, Any]]) -> bytes:
-    """Many lines at once, each ending in a newline."""
-    if not objs:
-        return b""
-    return _ENCODER.encode_lines(objs)
+#: The line encoders (shared with the tick feed: :mod:`consistnav_bt.debug.lines`).
+_line, _lines, _gzip_member = lines.line, lines.lines, lines.gzip_member

@@ -15,8 +15,10 @@ worker process:
 3. run :func:`consistnav_bt.engine.loop.run_episode` with three ``on_tick`` hooks: the
    :class:`~consistnav_bt.trials.evidence.EvidenceTracker` (the cause rules' inputs), the
    :class:`~consistnav_bt.trials.trace.TraceRecorder` (for ``render``) and, with
-   ``--snapshots``, the :class:`consistnav_bt.debug.recorder.SnapshotRecorder` (at the frames
-   level when ``context.options["frames"]`` is set: ``trial --frames``);
+   ``--snapshots`` or a tick feed (``--live``, ``--groot2``), the
+   :class:`consistnav_bt.debug.recorder.SnapshotRecorder` (at the frames level when
+   ``context.options["frames"]`` is set: ``trial --frames``;
+   :func:`consistnav_bt.trials.feed.episode_recorder`);
 4. score the stop with :func:`consistnav_bt.sim.episodes.evaluate_stop` and return the
    record's fields; the trace goes to ``traces/<id>.json.gz`` and, with ``--snapshots
    failures``, a successful episode's snapshot is discarded.
@@ -30,13 +32,13 @@ from __future__ import annotations
 import functools
 import math
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.trials.evidence import EvidenceTracker, candidate_stats
+from consistnav_bt.trials.feed import episode_recorder
 from consistnav_bt.trials.metrics import episode_spl
 from consistnav_bt.trials.trace import TraceRecorder, scene_summary, trace_path, write_trace
 
@@ -99,7 +101,6 @@ def build_stack(world: Any, suite: Any, seed: int) -> Any:
 
 def default_episode_fn(task: Any, context: Any) -> dict:
     """Run one episode of the real stack (see the module docstring); the record's fields."""
-    from consistnav_bt.debug.recorder import SnapshotRecorder
     from consistnav_bt.engine.loop import run_episode
     from consistnav_bt.sim.episodes import evaluate_stop
     from consistnav_bt.sim.world import PyBulletWorld
@@ -121,13 +122,7 @@ def default_episode_fn(task: Any, context: Any) -> dict:
         target_ids = [int(i) for i in episode.target_instances]
         tracker = EvidenceTracker(scene.objects, task.target, target_ids)
         trace = TraceRecorder(lambda: world.pose, candidate_points, frontier_points)
-        if context.snapshots != "none":
-            recorder = SnapshotRecorder(
-                Path(context.snapshots_dir) / f"{task.episode_id}.snap.jsonl.gz", compiled,
-                meta={"episode": task.episode_id, "seed": task.seed, "scene": task.scene,
-                      "target": task.target}, post_tick=False,
-                frames=bool((getattr(context, "options", None) or {}).get("frames")))
-            recorder.attach()
+        recorder = episode_recorder(context, task, compiled)
         hook_seconds = [0.0]
 
         def on_tick(step: int, store: dict) -> None:

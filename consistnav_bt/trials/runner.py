@@ -91,14 +91,16 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
               sampler: planning.Sampler = planning.default_sampler,
               options: dict | None = None, cause_params: CauseParams | None = None,
               progress: bool = True, label: str | None = None,
-              config: dict | None = None) -> TrialResult:
+              config: dict | None = None, feed: Any = None) -> TrialResult:
     """Run a trial (see the module docstring); returns its :class:`TrialResult`.
 
     ``episode_timeout``: seconds an episode may run before its worker is killed and it
     becomes an ``episode-timeout`` error record (None: no limit). ``force_resume``: resume
     even though the run's inputs, config or params changed (recorded in ``run.json``).
     ``config``: more settings of the stack, recorded and compared under ``config`` in
-    ``run.json`` (:func:`consistnav_bt.trials.identity.config_section`).
+    ``run.json`` (:func:`consistnav_bt.trials.identity.config_section`). ``feed``: a
+    :class:`~consistnav_bt.trials.feed.TickFeed` the episodes' ticks go to, live (not part
+    of the run's identity).
 
     Raises :class:`~consistnav_bt.errors.InputError` (one line) for a bad suite, a missing
     tree, an occupied or locked ``out_dir``, or a ``resume`` of a different run.
@@ -135,16 +137,21 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
         done = [r for r in store.records if r["episode_id"] in planned]
         finished = {r["episode_id"] for r in done}
         todo = [t for t in tasks if t.episode_id not in finished]
+        feed_at = None if feed is None else feed.begin_run(
+            label or run_id["tree"], tree_path=tree_path.resolve(), overrides=overrides)
         context = EpisodeContext(tree_path=str(tree_path.resolve()), overrides=overrides,
                                  suite=suite, out_dir=str(Path(out_dir).resolve()),
                                  snapshots=snapshots, cause_params=cause_params or CauseParams(),
                                  options=dict(options or {}), config=dict(config or {}),
-                                 home=str(paths.home()) if paths.home() else None)
+                                 home=str(paths.home()) if paths.home() else None,
+                                 feed=feed_at)
         with TrialProgress(len(tasks), done, label=label or run_id["tree"],
                            enabled=progress) as bar:
             def on_result(record: dict) -> None:
                 store.append(record)
                 bar.update(record)
+                if feed_at is not None:
+                    feed.finish(feed_at.run, record)
 
             run_backend(backend, todo, episode_fn, context, on_result, workers=workers,
                         address=address, episode_timeout=episode_timeout)

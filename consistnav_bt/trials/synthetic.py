@@ -13,6 +13,10 @@ same record.
   burning ``options["work"]`` rounds of a small numpy computation (CPU-bound, so worker
   scaling is measurable), or sleeping ``options["step_seconds"]``; then draws the outcome
   and the evidence the cause rules read.
+- :func:`harness_episode` ticks the trial's real tree on the world-free harness
+  (:mod:`consistnav_bt.stack.harness`: a scripted target ahead, no pybullet) with the
+  episode's recorder, so snapshots and the tick feed (``--live``, ``--groot2``) are tested
+  in a fraction of a second per episode; ``options["step_seconds"]`` slows each tick.
 - Fault injection, from ``options["faults"]``: ``{"raise": [ids], "exit": [ids],
   "block": [ids]}`` makes the named episodes raise an exception, end their worker process
   with ``os._exit(3)``, or block for ever (a leaf stuck in a call that never returns: only
@@ -142,4 +146,60 @@ def synthetic_episode(task: Any, context: Any) -> dict:
         "state_steps": {"SEARCH": steps},
         "transitions": [],
         "timings": {"setup": setup, "tick": steps_s, "world": 0.0, "record": 0.0},
+    }
+
+
+def harness_episode(task: Any, context: Any) -> dict:
+    """Tick ``context.tree_path`` on the harness (see the module docstring): the record's fields.
+
+    The script puts one instance of the target 2.5 m ahead and a frontier behind it, seeded
+    by the episode's seed; the episode runs until the tree stops or ``max_steps``. Its
+    recorder (:func:`~consistnav_bt.trials.feed.episode_recorder`) writes the snapshot with
+    ``--snapshots`` and feeds the live views when the context has a feed.
+    """
+    from consistnav_bt.stack.harness import Harness, Script, ScriptedObject
+    from consistnav_bt.tree import compile_file
+    from consistnav_bt.trials.feed import episode_recorder
+
+    opts = context.options or {}
+    step_seconds = float(opts.get("step_seconds", 0.0))
+    spec: SyntheticSpec = task.spec
+    t0 = time.perf_counter()
+    compiled = compile_file(context.tree_path, overrides=dict(context.overrides))
+    harness = Harness(Script(target=spec.target, seed=task.seed, frontiers=[(8.0, 0.0)],
+                             objects=[ScriptedObject((2.5, 0.5), spec.target, score=0.8)]))
+    recorder = episode_recorder(context, task, compiled)
+    setup = time.perf_counter() - t0
+
+    def on_tick(step: int, store: dict) -> None:
+        if recorder is not None:
+            recorder.on_tick(step, store)
+        if step_seconds:
+            time.sleep(step_seconds)
+
+    try:
+        result = harness.run(compiled, max_steps=context.max_steps, on_tick=on_tick)
+    except BaseException as exc:
+        if recorder is not None:
+            recorder.close(error=exc)
+        raise
+    success = result.stopped and result.final_state == "SUCCESS"
+    if recorder is not None:
+        if context.snapshots == "failures" and success:
+            recorder.discard()
+        else:
+            recorder.close()
+    steps = result.steps
+    return {
+        "success": success, "spl": 1.0 if success else 0.0, "steps": steps,
+        "max_steps": context.max_steps, "stopped": result.stopped,
+        "path_length": 0.25 * steps, "geodesic": spec.geodesic, "distance_to_goal": 0.0 if success else 1.0,
+        "feasible": True, "final_state": result.final_state,
+        "evidence": {"target_visible_frames": steps, "target_detected_frames": steps,
+                     "false_detection_frames": 0, "committed_true": True,
+                     "committed_true_steps": steps, "committed_false_steps": 0,
+                     "abandoned_true": not success, "stop_nearest": None,
+                     "frontiers_remaining": 1},
+        "state_steps": {}, "transitions": result.transitions,
+        "timings": {"setup": setup, "tick": result.tick_seconds, "world": result.world_seconds},
     }

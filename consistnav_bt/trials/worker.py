@@ -56,6 +56,9 @@ class EpisodeContext:
         home: the user's content folder (``--home``), re-applied in each worker process.
         config: extra settings of the stack (``run_trial(config=...)``, recorded under
             ``config`` in ``run.json`` and compared on resume), e.g. a renderer choice.
+        feed: where to send the episodes' snapshot lines live, a
+            :class:`~consistnav_bt.trials.feed.FeedAddress` (``trial --live``, ``--groot2``),
+            or None. Not part of the run's identity: watching a run does not change it.
     """
 
     tree_path: str
@@ -67,6 +70,7 @@ class EpisodeContext:
     options: dict = field(default_factory=dict)
     home: str | None = None
     config: dict = field(default_factory=dict)
+    feed: Any = None
 
     @property
     def max_steps(self) -> int:
