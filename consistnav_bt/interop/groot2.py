@@ -23,12 +23,14 @@ tree (``tests/test_interop_groot2.py`` asks both over loopback):
 
 BT.CPP binds every interface (``tcp://*``); this publisher binds ``127.0.0.1`` unless given
 another address, so a trial does not expose its tree to the network by default.
+``trial --groot2`` feeds one from the trial's tick feed (:mod:`~consistnav_bt.interop.groot2_live`).
 
 Use::
 
     pub = Groot2Publisher(compiled_tree, port=1667)
     ...                                  # once per tick, after tree.tick():
     pub.update(statuses, blackboard)     # see update()
+    pub.reset()                          # the next episode starts
     pub.close()
 
 pyzmq is needed only here; it comes with the ``interop`` extra
@@ -151,6 +153,15 @@ class Groot2Publisher:
             if self._recording:
                 t = int((time.time() - self._record_start) * 1_000_000)
                 self._recorded.extend((t, uid, s) for uid, s in out)
+
+    def reset(self) -> None:
+        """Forget the statuses, the blackboard and the recording: a new episode of the same
+        tree starts (every node IDLE, as BT.CPP's tree before its first tick)."""
+        with self._lock:
+            self._transitions = Transitions(self.instance)
+            self._before = {}
+            self._blackboard = {}
+            self._recorded.clear()
 
     def status_payload(self) -> bytes:
         """The ``S`` reply's payload for the statuses published so far."""

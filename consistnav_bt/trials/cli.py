@@ -21,6 +21,7 @@ from pathlib import Path
 from consistnav_bt import paths
 from consistnav_bt.errors import InputError
 from consistnav_bt.outputs import check_output_dir
+from consistnav_bt.trials import live
 from consistnav_bt.trials import report as reporting
 from consistnav_bt.trials import run_trial
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
@@ -81,11 +82,12 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--snapshots", choices=SNAPSHOT_MODES, default="none",
                    help="tick snapshots into DIR/snapshots/ (consistnav-bt replay reads them)")
     p.add_argument("--frames", action="store_true",
-                   help="with --snapshots: also record camera frames, map changes and every "
-                        "frontier and candidate, for `consistnav-bt view` (docs/viewer.md)")
+                   help="with --snapshots or --live: also record camera frames, map changes and "
+                        "every frontier and candidate, for `consistnav-bt view` (docs/viewer.md)")
     p.add_argument("--set", dest="overrides", action="append", type=parse_set, default=[],
                    metavar="K=V", help="override a tree param (repeatable)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    live.add_options(p)
 
 
 def register(subparsers) -> None:
@@ -149,17 +151,18 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 def _frames_options(args) -> dict | None:
     """``--frames`` as the episode function's option; a usage error (exit 2) without
-    ``--snapshots failures|all``, which it needs."""
+    ``--snapshots failures|all`` or ``--live``, which it needs."""
     if not getattr(args, "frames", False):
         return None
-    if args.snapshots == "none":
-        print(f"consistnav-bt {args.command}: error: --frames needs --snapshots failures or "
-              f"--snapshots all (frames are recorded into the snapshots)", file=sys.stderr)
+    if args.snapshots == "none" and getattr(args, "live", None) is None:
+        print(f"consistnav-bt {args.command}: error: --frames needs --snapshots failures, "
+              f"--snapshots all or --live (frames are recorded into the snapshots, or shown "
+              f"live)", file=sys.stderr)
         raise SystemExit(2)
     return {"frames": True}
 
 
-def _run(args, tree: Path, out: Path, label: str | None = None) -> dict:
+def _run(args, tree: Path, out: Path, label: str | None = None, feed=None) -> dict:
     """One trial; :func:`run_trial` compiles the tree before any worker starts."""
     options = _frames_options(args)
     result = run_trial(tree, args.suite, out, seed=args.seed, episodes=args.episodes,
@@ -167,13 +170,15 @@ def _run(args, tree: Path, out: Path, label: str | None = None) -> dict:
                        resume=args.resume, force_resume=args.force_resume,
                        episode_timeout=args.episode_timeout, snapshots=args.snapshots,
                        overrides=dict(args.overrides), progress=not args.no_progress,
-                       label=label, options=options)
+                       label=label, options=options, feed=feed)
     return result.summary
 
 
 def cmd_trial(args) -> int:
     out = Path(args.out)
-    summary = _run(args, _tree_path(args.tree), out)
+    tree = _tree_path(args.tree)
+    with live.watching(args, tree, f"consistnav-bt live: {args.tree} on {args.suite}") as feed:
+        summary = _run(args, tree, out, feed=feed)
     _print_summary(summary, out)
     return 0
 
@@ -188,14 +193,15 @@ def cmd_ablate(args) -> int:
         raise InputError(f"output folder {out} already holds results; use --resume to "
                          f"continue that ablation, or another --out", str(out), code="out-exists")
     check_output_dir(out, "--out")
-    with FolderLock(out):  # one live ablation per folder (each variant locks its own too)
+    title = f"consistnav-bt live: ablation on {args.suite}"
+    with live.watching(args, trees[0][1], title) as feed, FolderLock(out):
         runs = {}
         for variant, tree in trees:
             sub = out / variant.key
             started = (sub / "run.json").is_file()
             run_args = argparse.Namespace(**{**vars(args), "resume": args.resume and started,
                                              "force_resume": args.force_resume and started})
-            _run(run_args, tree, sub, label=variant.key)
+            _run(run_args, tree, sub, label=variant.key, feed=feed)
             runs[variant.key] = reporting.load(sub, variant.label)
         suite = next(iter(runs.values())).summary["suite"]
         result = reporting.write_ablation(runs, suite, out)

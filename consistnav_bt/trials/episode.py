@@ -38,7 +38,7 @@ import numpy as np
 
 from consistnav_bt.interfaces import CameraSpec
 from consistnav_bt.trials.evidence import EvidenceTracker, candidate_stats
-from consistnav_bt.trials.feed import episode_recorder
+from consistnav_bt.trials.feed_client import episode_recorder
 from consistnav_bt.trials.metrics import episode_spl
 from consistnav_bt.trials.trace import TraceRecorder, scene_summary, trace_path, write_trace
 

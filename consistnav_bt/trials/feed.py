@@ -11,22 +11,22 @@ How it runs
     The parent of the trial makes a :class:`TickFeed`: a
     :class:`multiprocessing.connection.Listener` on ``127.0.0.1`` (a free port; each
     connection passes the standard library's HMAC challenge with a random key, in its own
-    thread, so a stray client cannot hold the others up; messages are bytes, never unpickled). :func:`run_trial
-    <consistnav_bt.trials.runner.run_trial>` passes its :class:`FeedAddress` to the workers in
+    thread, so a stray client cannot hold the others up; messages are bytes, never
+    unpickled). :func:`run_trial <consistnav_bt.trials.runner.run_trial>` passes its :class:`FeedAddress` to the workers in
     :attr:`EpisodeContext.feed <consistnav_bt.trials.worker.EpisodeContext>` - not in
     ``options`` or ``config``, which the run hash covers: watching a run does not change
     it. Both backends' workers run on this machine (the local pool; Ray's private local
     instance), so both reach it; workers of a remote Ray cluster cannot, and their ticks
     are dropped (counted) while their episodes run as usual.
 
-    In a worker, :func:`episode_recorder` gives the episode a
-    :class:`~consistnav_bt.debug.recorder.SnapshotRecorder` whose *sink* is an
-    :class:`EpisodeSink` (and, with ``--snapshots``, its file as before; with neither,
-    no recorder at all). Each line goes, JSON-encoded, into the process's
-    :class:`FeedClient` queue; a background thread connects and sends. So:
+    In a worker (:mod:`consistnav_bt.trials.feed_client`), ``episode_recorder`` gives the
+    episode a :class:`~consistnav_bt.debug.recorder.SnapshotRecorder` whose *sink* is an
+    ``EpisodeSink`` (and, with ``--snapshots``, its file as before; with neither, no
+    recorder at all). Each line goes, JSON-encoded, into the process's ``FeedClient``
+    queue; a background thread connects and sends. So:
 
     - the episode never waits for the feed: a full queue (more than
-      :data:`MAX_QUEUED_BYTES` waiting) or a feed that cannot be reached drops the line and
+      ``MAX_QUEUED_BYTES`` waiting) or a feed that cannot be reached drops the line and
       counts it. Ticks are deltas (the blackboard's changed keys), so after the first drop
       the rest of that episode's ticks are dropped too: a listener always holds a gap-free
       *prefix* of an episode's ticks, and the end says how many were sent and dropped;
@@ -60,31 +60,28 @@ Writing a listener
 
     ``on_run(run)`` (a trial, or one variant of an ablation, starts: :class:`RunInfo`),
     ``on_header(episode)``, ``on_tick(episode, tick)``, ``on_end(episode)`` and ``close()``.
-    They are called one at a time, never concurrently, from the feed's threads; return
-    quickly (a slow listener delays the others, never an episode). A listener that raises is
-    removed, with one warning line on stderr.
+    They are called in order, one at a time, from the feed's dispatching thread (the feed
+    queues the events: a slow listener delays the other listeners, never the trial or an
+    episode). A listener that raises is removed, with one warning line on stderr. A listener
+    may instead read the feed's state as it changes, like the live page's server: the
+    episodes under :attr:`TickFeed.lock`, waiting on :attr:`TickFeed.changed`.
 """
 
 from __future__ import annotations
 
 import os
+import queue
 import secrets
+import socket
 import sys
 import threading
 import time
-from collections import deque
 from dataclasses import dataclass, field
-import socket
-from multiprocessing.connection import Client, Listener, answer_challenge, deliver_challenge
-from pathlib import Path
+from multiprocessing.connection import Listener, answer_challenge, deliver_challenge
 from typing import Any, Union
 
 import msgspec
 
-from consistnav_bt.debug.lines import encode
-
-#: Bytes a worker may have queued for the feed before it drops lines.
-MAX_QUEUED_BYTES = 16 << 20
 #: Seconds a worker waits, at an episode's end, for its queued lines to leave.
 DRAIN_SECONDS = 1.0
 #: Finished episodes whose lines the parent keeps (older ones keep their record only).
@@ -150,7 +147,7 @@ class EpisodeFeed:
     def summary(self) -> dict:
         """A JSON-able line for a picker: who, where, how far, how it ended."""
         meta = (self.header or {}).get("meta") or {}
-        out = {"key": self.key, "run": self.run, "episode": self.episode, "pid": self.pid,
+        out = {"key": self.key, "run": self.run, "episode": self.episode, "seq": self.seq, "pid": self.pid,
                "target": meta.get("target"), "tree": meta.get("tree"),
                "ticks": None if self.ticks is None else len(self.ticks),
                "finished": self.finished, "held": self.ticks is not None and self.header is not None,
@@ -214,8 +211,9 @@ class TickFeed:
 
     def __init__(self, keep_finished: int = KEEP_FINISHED, host: str = "127.0.0.1"):
         self.keep_finished = keep_finished
-        #: Guards everything below; listeners are called holding it (one at a time).
+        #: Guards everything below (held briefly: listeners are not called under it).
         self.lock = threading.RLock()
+        #: Notified whenever anything below changes.
         self.changed = threading.Condition(self.lock)
         #: Grows whenever an episode starts or finishes (pickers poll it).
         self.version = 0
@@ -226,6 +224,12 @@ class TickFeed:
         self.rejected = 0
         self._seq = 0
         self._closed = False
+        self._events: queue.SimpleQueue = queue.SimpleQueue()
+        self._queued = 0
+        self._handled = 0
+        self._idle = threading.Condition()
+        self._dispatcher = threading.Thread(target=self._deliver, name="tick-feed-listeners", daemon=True)
+        self._dispatcher.start()
         self._authkey = secrets.token_bytes(32)
         self._listener = Listener((host, 0), family="AF_INET")  # the challenge: in _read
         self.host, self.port = self._listener.address[:2]
@@ -275,6 +279,12 @@ class TickFeed:
             self.changed.notify_all()
             return ep
 
+    def idle(self, timeout: float = 10.0) -> bool:
+        """Wait up to ``timeout`` s until the listeners had every event so far; True if so."""
+        with self._idle:
+            target = self._queued
+            return self._idle.wait_for(lambda: self._handled >= target, timeout=timeout)
+
     def get(self, key: str) -> EpisodeFeed | None:
         with self.lock:
             return self.episodes.get(key)
@@ -295,6 +305,9 @@ class TickFeed:
                 return
             self._closed = True
             self.changed.notify_all()
+        self._events.put(None)  # after the events queued so far
+        self._dispatcher.join(timeout=5.0)
+        with self.lock:
             listeners, self.listeners = self.listeners, []
         for listener in listeners:
             try:
@@ -412,13 +425,32 @@ class TickFeed:
             ep.ticks = None
 
     def _dispatch(self, method: str, *args: Any) -> None:
-        for listener in list(self.listeners):
-            try:
-                getattr(listener, method)(*args)
-            except Exception as exc:  # noqa: BLE001 - a listener must not stop the feed
-                self.listeners.remove(listener)
-                _warn(f"tick feed: {type(listener).__name__}.{method} raised "
-                      f"{type(exc).__name__}: {exc}; that listener is removed, the trial goes on")
+        """Queue an event for the listeners (called holding the lock: events keep its order)."""
+        with self._idle:
+            self._queued += 1
+        self._events.put((method, args))
+
+    def _deliver(self) -> None:
+        """The dispatching thread: each event to each listener, in order."""
+        while True:
+            event = self._events.get()
+            if event is None:
+                return
+            method, args = event
+            with self.lock:
+                listeners = list(self.listeners)
+            for listener in listeners:
+                try:
+                    getattr(listener, method)(*args)
+                except Exception as exc:  # noqa: BLE001 - a listener must not stop the feed
+                    with self.lock:
+                        if listener in self.listeners:
+                            self.listeners.remove(listener)
+                    _warn(f"tick feed: {type(listener).__name__}.{method} raised "
+                          f"{type(exc).__name__}: {exc}; that listener is removed, the trial goes on")
+            with self._idle:
+                self._handled += 1
+                self._idle.notify_all()
 
 
 def _key(run: str, episode: str) -> str:
@@ -427,162 +459,3 @@ def _key(run: str, episode: str) -> str:
 
 def _warn(line: str) -> None:
     print(line, file=sys.stderr)
-
-
-# -- the workers --------------------------------------------------------------------------------
-class FeedClient:
-    """A worker process's connection to the feed: a bounded queue and a sending thread.
-
-    :meth:`put` never blocks: it queues the bytes, or drops them (counted) when more than
-    ``max_bytes`` are waiting or the feed failed. ``failed`` says why the feed failed.
-    """
-
-    def __init__(self, address: FeedAddress, max_bytes: int = MAX_QUEUED_BYTES):
-        self.address = address
-        self.max_bytes = max_bytes
-        self.sent = 0
-        self.dropped = 0
-        self.failed: str | None = None
-        self._queue: deque[bytes] = deque()
-        self._bytes = 0
-        self._busy = False
-        self._cond = threading.Condition()
-        self._thread: threading.Thread | None = None
-
-    def put(self, data: bytes, force: bool = False) -> bool:
-        """Queue one message; False (and counted) if it was dropped. ``force``: small control
-        messages (an episode's header and end) pass the size limit."""
-        with self._cond:
-            if self.failed is not None or (not force and self._bytes + len(data) > self.max_bytes):
-                self.dropped += 1
-                return False
-            self._queue.append(data)
-            self._bytes += len(data)
-            if self._thread is None:
-                self._thread = threading.Thread(target=self._send, name="tick-feed-client", daemon=True)
-                self._thread.start()
-            self._cond.notify()
-            return True
-
-    def revive(self) -> None:
-        """After a failure, try the feed again (the next :meth:`put` reconnects)."""
-        with self._cond:
-            if self.failed is not None and self._thread is None:
-                self.failed = None
-
-    def drain(self, timeout: float = DRAIN_SECONDS) -> bool:
-        """Wait up to ``timeout`` s for the queue to leave; True if it did."""
-        deadline = time.monotonic() + timeout
-        with self._cond:
-            while (self._queue or self._busy) and self.failed is None:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cond.wait(left)
-            return self.failed is None
-
-    def _send(self) -> None:
-        conn = None
-        try:
-            a = self.address
-            conn = Client((a.host, a.port), family="AF_INET", authkey=a.authkey)
-            while True:
-                with self._cond:
-                    while not self._queue:
-                        self._cond.wait()
-                    data = self._queue.popleft()
-                    self._busy = True
-                conn.send_bytes(data)
-                with self._cond:
-                    self._bytes -= len(data)
-                    self._busy = False
-                    self.sent += 1
-                    self._cond.notify_all()
-        except Exception as exc:  # noqa: BLE001 - refused, reset, auth: the feed is gone
-            with self._cond:
-                self.failed = f"{type(exc).__name__}: {exc}"[:200]
-                self.dropped += len(self._queue) + self._busy
-                self._queue.clear()
-                self._bytes = 0
-                self._busy = False
-                self._thread = None
-                self._cond.notify_all()
-        finally:
-            if conn is not None:
-                conn.close()
-
-
-_CLIENTS: dict[tuple[str, int], FeedClient] = {}
-_CLIENTS_LOCK = threading.Lock()
-
-
-def client_for(address: FeedAddress) -> FeedClient:
-    """This process's :class:`FeedClient` for ``address`` (one connection per worker)."""
-    with _CLIENTS_LOCK:
-        key = (address.host, address.port)
-        client = _CLIENTS.get(key)
-        if client is None or client.address.authkey != address.authkey:
-            client = _CLIENTS[key] = FeedClient(address)
-        return client
-
-
-class EpisodeSink:
-    """A :class:`~consistnav_bt.debug.recorder.SnapshotRecorder` sink sending one episode's
-    lines to the feed; ``sent`` and ``dropped`` count its ticks (see the module docstring)."""
-
-    def __init__(self, client: FeedClient, run: str, episode: str):
-        self.client, self.run, self.episode = client, run, episode
-        self.sent = 0
-        self.dropped = 0
-        self._gap = False
-
-    def header(self, header: dict) -> None:
-        self.client.revive()
-        data = _encoded({"kind": "header", "run": self.run, "episode": self.episode,
-                         "pid": os.getpid(), "header": header})
-        self._gap = data is None or not self.client.put(data, force=True)
-
-    def tick(self, line: dict) -> None:
-        if self._gap:
-            self.dropped += 1
-            return
-        data = _encoded({"kind": "tick", "run": self.run, "episode": self.episode,
-                         "tick": line["tick"], "line": line})
-        if data is not None and self.client.put(data):
-            self.sent += 1
-        else:
-            self._gap = True
-            self.dropped += 1
-
-    def end(self, end: dict) -> None:
-        data = _encoded({"kind": "end", "run": self.run, "episode": self.episode, "end": end,
-                         "sent": self.sent, "dropped": self.dropped})
-        if data is not None and self.client.put(data, force=True):
-            self.client.drain(DRAIN_SECONDS)
-
-
-def _encoded(message: dict) -> bytes | None:
-    try:
-        return encode(message)
-    except (TypeError, ValueError, OverflowError):
-        return None
-
-
-def episode_recorder(context: Any, task: Any, compiled: Any, frames: bool | None = None) -> Any:
-    """The episode's :class:`~consistnav_bt.debug.recorder.SnapshotRecorder`, attached: into
-    ``snapshots/`` with ``--snapshots``, to the feed when the context has one (both, or one
-    of them); None with neither. ``frames`` defaults to the ``frames`` option."""
-    address = getattr(context, "feed", None)
-    keep = getattr(context, "snapshots", "none") != "none"
-    if not keep and address is None:
-        return None
-    from consistnav_bt.debug.recorder import SnapshotRecorder
-
-    if frames is None:
-        frames = bool((getattr(context, "options", None) or {}).get("frames"))
-    sink = None if address is None else EpisodeSink(client_for(address), address.run, task.episode_id)
-    path = Path(context.snapshots_dir) / f"{task.episode_id}.snap.jsonl.gz" if keep else None
-    recorder = SnapshotRecorder(path, compiled, meta={"episode": task.episode_id, "seed": task.seed,
-                                                      "scene": task.scene, "target": task.target},
-                                post_tick=False, frames=frames, sink=sink)
-    return recorder.attach()

@@ -159,7 +159,7 @@ def harness_episode(task: Any, context: Any) -> dict:
     """
     from consistnav_bt.stack.harness import Harness, Script, ScriptedObject
     from consistnav_bt.tree import compile_file
-    from consistnav_bt.trials.feed import episode_recorder
+    from consistnav_bt.trials.feed_client import episode_recorder
 
     opts = context.options or {}
     step_seconds = float(opts.get("step_seconds", 0.0))

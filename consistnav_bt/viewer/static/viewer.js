@@ -446,7 +446,7 @@
   };
   Viewer.prototype._keys = function () {
     var self = this;
-    document.addEventListener("keydown", function (ev) {
+    this._onKey = function (ev) {
       var tgt = ev.target, tag = tgt && tgt.tagName;
       if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
       if (tag === "TEXTAREA" || (tag === "INPUT" && tgt.type !== "range" && tgt.type !== "checkbox")) return;
@@ -463,7 +463,13 @@
         default: handled = false;
       }
       if (handled) ev.preventDefault();
-    });
+    };
+    document.addEventListener("keydown", this._onKey);
+  };
+  /** Take the viewer off the page (its keys too), e.g. before a live page shows another episode. */
+  Viewer.prototype.destroy = function () {
+    document.removeEventListener("keydown", this._onKey);
+    this.root.textContent = "";
   };
   /** Build the page from the page data: a viewer, every tick appended, the first one shown. */
   function boot(root, data) {
