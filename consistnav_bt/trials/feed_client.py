@@ -48,21 +48,22 @@ class FeedClient:
         self.sent = 0
         self.dropped = 0
         self.failed: str | None = None
-        self._queue: deque[bytes] = deque()
-        self._bytes = 0
+        self._queue: deque[tuple[bytes, int]] = deque()   # (message, bytes it counts)
+        self._bytes = 0                                     # ticks queued or being sent
         self._busy = False
         self._cond = threading.Condition()
         self._thread: threading.Thread | None = None
 
     def put(self, data: bytes, force: bool = False) -> bool:
-        """Queue one message; False (and counted) if it was dropped. ``force``: small control
-        messages (an episode's header and end) pass the size limit."""
+        """Queue one message; False (and counted) if it was dropped. ``force``: an episode's
+        header and end, which neither count towards nor meet the size limit (one each)."""
         with self._cond:
-            if self.failed is not None or (not force and self._bytes + len(data) > self.max_bytes):
+            size = 0 if force else len(data)
+            if self.failed is not None or (size and self._bytes + size > self.max_bytes):
                 self.dropped += 1
                 return False
-            self._queue.append(data)
-            self._bytes += len(data)
+            self._queue.append((data, size))
+            self._bytes += size
             if self._thread is None:
                 self._thread = threading.Thread(target=self._send, name="tick-feed-client", daemon=True)
                 self._thread.start()
@@ -95,11 +96,11 @@ class FeedClient:
                 with self._cond:
                     while not self._queue:
                         self._cond.wait()
-                    data = self._queue.popleft()
+                    data, size = self._queue.popleft()
                     self._busy = True
                 conn.send_bytes(data)
                 with self._cond:
-                    self._bytes -= len(data)
+                    self._bytes -= size
                     self._busy = False
                     self.sent += 1
                     self._cond.notify_all()
