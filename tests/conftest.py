@@ -19,10 +19,14 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 
+#: The test files that drive Chromium (skipped, with one loud line, without it).
+BROWSER_TESTS = ("test_viewer_browser", "test_viewer_live_browser")
+
+
 def pytest_terminal_summary(terminalreporter):
     """One loud line when the viewer's browser tests were skipped (no Chromium here)."""
     skipped = [r for r in terminalreporter.stats.get("skipped", [])
-               if "test_viewer_browser" in getattr(r, "nodeid", "")]
+               if any(name in getattr(r, "nodeid", "") for name in BROWSER_TESTS)]
     if not skipped:
         return
     import browser

@@ -39,7 +39,7 @@
     this.data = data || {};
     this.key = null;          // the episode shown
     this.summary = null;      // its summary (from the header, then the end)
-    this.watched = false;     // it was running when its header came (so its end is news)
+    this.watched = false;     // it ran while shown, or the page went to it by itself (its end is news)
     this.viewer = null;
     this.source = null;
     this.episodes = [];
@@ -80,8 +80,9 @@
 
   Live.prototype.setStatus = function (text) { this.statusOut.textContent = text; };
 
-  /** Show episode `key` (null: none yet, follow the list): a fresh stream and viewer. */
-  Live.prototype.show = function (key) {
+  /** Show episode `key` (null: none yet, follow the list): a fresh stream and viewer.
+   *  `auto`: the page follows the trial (the next episode), so this one's end is news too. */
+  Live.prototype.show = function (key, auto) {
     var self = this;
     if (this.source) this.source.close();
     if (this.viewer) this.viewer.destroy();
@@ -89,7 +90,7 @@
     this.viewer = window.viewer = null;
     this.key = key;
     this.summary = null;
-    this.watched = false;
+    this.watched = !!auto;
     this.received = 0;
     this.following = true;
     this.endBox.hidden = true;
@@ -120,7 +121,7 @@
     this.episodes = episodes;
     this._drawList();
     this._counts();
-    if (!this.key && episodes.length) { this.show(this._pick() || episodes[0].key); return; }
+    if (!this.key && episodes.length) { this.show(this._pick() || episodes[0].key, true); return; }
     if (this.key && this.watched && this.summary && this.summary.finished && this.followNext.checked) this._next();
   };
 
@@ -134,13 +135,13 @@
   /** "show the next episode when this one ends": another running one, or the next to start. */
   Live.prototype._next = function () {
     var k = this._pick();
-    if (k) this.show(k);
+    if (k) this.show(k, true);
   };
 
   Live.prototype._onHeader = function (d) {
     var self = this, header = d.header || {}, meta = header.meta || {};
     this.summary = d.summary;
-    this.watched = !d.summary.finished;
+    this.watched = this.watched || !d.summary.finished;
     this.root.textContent = "";
     var viewer = new V.Viewer(this.root, {
       viewer: 1, title: (meta.tree || "tree") + " - " + (meta.episode || d.key), file: null,
