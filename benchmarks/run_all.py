@@ -20,7 +20,7 @@ from pathlib import Path
 
 #: In the order of the layers: engine, executive, world, stack, snapshots, trials.
 BENCHMARKS = ("compile", "tick_overhead", "memory", "executive_tick", "render", "step",
-              "snapshots", "viewer", "trials")
+              "snapshots", "viewer", "feed", "trials")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -139,8 +139,8 @@ def test_the_follower_follows_one_episode_at_a_time_and_an_ablations_next_tree(t
         nodes = [{"id": i} for i in range(4)]
         one.header({"tree": {"nodes": nodes}})
         two.header({"tree": {"nodes": nodes}})
-        one.tick({"tick": 0, "status": "SFS.", "changed": {"/x": 1}})
-        two.tick({"tick": 0, "status": "FFFF", "changed": {"/y": 2}})
+        one.ticks([{"tick": 0, "status": "SFS.", "changed": {"/x": 1}}])
+        two.ticks([{"tick": 0, "status": "FFFF", "changed": {"/y": 2}}])
         assert poll(lambda: feed.idle() and follower.updates == 1)
         assert follower.following == "b/e1" and ask(port, "S")[1] != idle
         assert b"/x" in ask(port, "B", b"b")[1] and b"/y" not in ask(port, "B", b"b")[1]

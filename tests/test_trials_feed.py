@@ -12,6 +12,7 @@ from __future__ import annotations
 import gzip
 import json
 import socket
+import struct
 import threading
 import time
 from pathlib import Path
@@ -19,6 +20,7 @@ from types import SimpleNamespace
 
 import pytest
 
+from consistnav_bt.debug.recorder import SnapshotRecorder
 from consistnav_bt.trials import feed_client
 from consistnav_bt.trials.feed import FeedAddress, FeedListener, TickFeed
 from consistnav_bt.trials.feed_client import FeedClient
@@ -164,17 +166,29 @@ def test_a_dead_feed_drops_and_counts_every_line_in_the_worker(monkeypatch):
     assert sinks[0].sent + sinks[0].dropped == fields["steps"]        # every tick counted
 
 
-class StuckConnection:
-    """A connection whose first tick never leaves until ``release`` is set (a stuck feed)."""
+class StuckSocket:
+    """A non-blocking socket of a feed that takes the episode's header, then nothing until
+    ``release`` is set (its buffers full: a stuck parent); ``messages`` is what it took."""
 
     def __init__(self, release):
         self.release = release
-        self.sent = []
+        self.data = bytearray()
 
-    def send_bytes(self, data):
-        if len(self.sent) == 1:
-            self.release.wait()
-        self.sent.append(json.loads(data))
+    def send(self, buf):
+        if self.data and not self.release.is_set():
+            raise BlockingIOError
+        n = len(buf) if self.data else 4 + struct.unpack("!i", bytes(buf[:4]))[0]
+        self.data += buf[:n]
+        return n
+
+    @property
+    def messages(self):
+        out, i = [], 0
+        while i < len(self.data):
+            (n,) = struct.unpack("!i", bytes(self.data[i:i + 4]))
+            out.append(json.loads(self.data[i + 4:i + 4 + n]))
+            i += 4 + n
+        return out
 
     def close(self):
         pass
@@ -182,29 +196,25 @@ class StuckConnection:
 
 def test_a_slow_feed_keeps_a_prefix_of_the_ticks_and_never_holds_the_episode_up(monkeypatch):
     release = threading.Event()
-    conn = StuckConnection(release)
-    monkeypatch.setattr(feed_client, "Client", lambda *a, **k: conn)
+    sock = StuckSocket(release)
+    monkeypatch.setattr(FeedClient, "_open", lambda self: sock)
     monkeypatch.setattr(feed_client, "DRAIN_SECONDS", 0.05)
+    monkeypatch.setattr(SnapshotRecorder, "SINK_EVERY", 2)            # a batch every 2 ticks
     address = FeedAddress("127.0.0.1", 1, b"k" * 32, "slow")
-    client = FeedClient(address, max_bytes=6000)                     # room for a few ticks
+    client = FeedClient(address, max_bytes=8000)                     # room for a few batches
     monkeypatch.setitem(feed_client._CLIENTS, (address.host, address.port), client)
-    safety = threading.Timer(60.0, release.set)
-    safety.start()
-    try:
-        fields = harness_episode(task(), EpisodeContext(tree_path=str(TREE), feed=address))
-        finished_while_stuck = not release.is_set()
-    finally:
-        release.set()
-        safety.cancel()
-    assert finished_while_stuck                                      # it never waited for the feed
-    assert poll(lambda: not client._queue and not client._busy)
-    kinds = [m["kind"] for m in conn.sent]
-    ticks = [m["tick"] for m in conn.sent if m["kind"] == "tick"]
-    assert kinds[0] == "header" and kinds[-1] == "end" and set(kinds[1:-1]) == {"tick"}
+    fields = harness_episode(task(), EpisodeContext(tree_path=str(TREE), feed=address))
+    assert not release.is_set() and sock.messages[0]["kind"] == "header"   # it never waited
+    release.set()
+    assert client.drain(10.0)
+    kinds = [m["kind"] for m in sock.messages]
+    ticks = [line["tick"] for m in sock.messages if m["kind"] == "ticks" for line in m["lines"]]
+    assert kinds[0] == "header" and kinds[-1] == "end" and set(kinds[1:-1]) == {"ticks"}
     assert ticks == list(range(len(ticks))) and 0 < len(ticks) < fields["steps"]   # a prefix
-    end = conn.sent[-1]
+    end = sock.messages[-1]
     assert (end["sent"], end["dropped"]) == (len(ticks), fields["steps"] - len(ticks))
     assert end["end"] == {"end": True, "ticks": fields["steps"]}
+    assert client.sent == len(sock.messages) and client.dropped == 1   # one refused batch, then the gap
 
 
 class Raises(FeedListener):

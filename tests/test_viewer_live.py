@@ -98,8 +98,7 @@ def live():
 
 
 def send_ticks(feed, sink, ticks):
-    for i in ticks:
-        sink.tick(tick(i))
+    sink.ticks([tick(i) for i in ticks])
     held = lambda: (ep := feed.get("t/ep1")) is not None and len(ep.ticks) == ticks[-1] + 1  # noqa: E731
     assert poll(held)
 
@@ -169,7 +168,7 @@ def test_the_list_and_an_episode_no_longer_held():
         address = feed.begin_run("t")
         sink = EpisodeSink(FeedClient(address), address.run, "ep1")
         sink.header(header("ep1"))
-        sink.tick(tick(0))
+        sink.ticks([tick(0)])
         assert poll(lambda: feed.get("t/ep1") is not None and len(feed.get("t/ep1").ticks) == 1)
         conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=30)
         conn.request("GET", "/episodes")

@@ -26,21 +26,16 @@ Two ways to hook it in (pick one; both record exactly one line per tick)
 
     :meth:`record` is idempotent per tick: a second call before the next tick does nothing.
 
-Change detection is cheap by design
-    The recorder keeps, per key, the previous object, a fingerprint and the summary. A value
-    that is the same object and immutable (str, numbers, None, frozen dataclasses, tuples of
-    scalars) is unchanged without a look, and so is a new str/int/float/bool/None (or tuple
-    of them) equal to the previous one; a same-object array is compared by a CRC of its bytes
-    (of a strided sample above :data:`~consistnav_bt.debug.changes.EXACT_FINGERPRINT_BYTES`);
-    an object with an integer ``snapshot_revision`` counter (the candidate memory) is
-    unchanged while the counter is, and ``snapshot()`` is only called when it moved; an
-    object with a hashable ``revision`` attribute is compared by that attribute; a dict or
-    dataclass of plain content (scalars, and lists, tuples, dicts of them) by an immutable
-    copy of it (:func:`~consistnav_bt.debug.changes.content_token`), its summary computed
-    only when the copy differs; lists, other dicts and dataclasses and objects with
-    ``snapshot()`` by their summary; other objects only by identity.
-    ``/obs/rgb``, ``/obs/depth``, ``/obs/seg`` are never compared: a new frame object is a
-    change. The first tick's ``changed`` holds every key (the baseline).
+Change detection is cheap by design (``docs/snapshots.md``, "What counts as a change")
+    Per key the recorder keeps the previous object, a fingerprint and the summary. The same
+    immutable object, or an equal new scalar (or tuple of them), is unchanged without a look;
+    a same-object array is compared by a CRC of its bytes (of a strided sample above
+    :data:`~consistnav_bt.debug.changes.EXACT_FINGERPRINT_BYTES`); an object with an integer
+    ``snapshot_revision`` (the candidate memory) or a hashable ``revision`` by that; a dict
+    or dataclass of plain content by an immutable copy of it
+    (:func:`~consistnav_bt.debug.changes.content_token`); lists, other dicts and dataclasses
+    and objects with ``snapshot()`` by their summary; other objects by identity. A new
+    ``/obs/rgb``, ``/obs/depth`` or ``/obs/seg`` frame is a change. Tick 0 holds every key.
 
 Flush policy
     Lines are buffered and written as one gzip member (compression level ``level``, 1 by
@@ -53,25 +48,18 @@ Flush policy
 Temporary name
     While recording, the file is ``<path>.part<pid>`` (:attr:`SnapshotRecorder.partial_path`);
     :meth:`close` renames it to ``path`` (``os.replace``: atomic). So a file under the final
-    name is always complete, two processes recording the same episode (a run and a resume
-    racing) never write into one file, and a killed recorder leaves only its ``.part<pid>``
-    file, readable to its last flush as above.
-
-Example::
-
-    from consistnav_bt.debug.recorder import SnapshotRecorder
-
-    with SnapshotRecorder("runs/ep3.snap.jsonl.gz", compiled, meta={"episode": "ep3", "seed": 7}) as rec:
-        result = run_episode(compiled.tree, world, stack, target, on_tick=rec.on_tick)
+    name is always complete, two processes recording one episode (a run and a resume racing)
+    never share a file, and a killed recorder leaves a ``.part<pid>`` readable to its last flush.
 
 A sink: the lines as they are made
-    ``sink=`` takes an object with ``header(dict)``, ``tick(dict)`` and ``end(dict)``, called
-    with each line as it is made (the tick lines complete, their array summaries computed
-    at once rather than at the next flush): the trial's tick feed
-    (:mod:`consistnav_bt.trials.feed`) sends them to the live viewer and Groot2. With
-    ``path=None`` nothing is written, the sink alone gets the lines. A sink that raises is
-    dropped (:attr:`SnapshotRecorder.sink_error` says why); recording goes on. Without a sink
-    a tick costs one ``is None`` test more.
+    ``sink=`` takes an object with ``header(dict)``, ``ticks(list[dict])`` and ``end(dict)``:
+    the header at :meth:`attach`; the tick lines, complete, every :attr:`SINK_SECONDS`
+    (0.1 s) or :attr:`SINK_EVERY` ticks (32), whichever comes first (so their array
+    summaries are computed together), and the rest before the end at :meth:`close`. The
+    trial's tick feed (:mod:`consistnav_bt.trials.feed`) sends them to the live viewer and
+    Groot2. With ``path=None`` nothing is written: the sink alone gets the lines. A sink that
+    raises is dropped (:attr:`SnapshotRecorder.sink_error` says why); recording goes on.
+    Without a sink a tick costs one ``is None`` test more.
 
 The frames level
     ``frames=True`` adds to every tick line a ``view`` object with what the viewer page
@@ -375,6 +363,9 @@ class SnapshotRecorder:
     Use :meth:`attach` / :meth:`close`, or the recorder as a context manager.
     """
 
+    #: A sink gets the tick lines at most this many seconds, or ticks, after they were made.
+    SINK_SECONDS, SINK_EVERY = 0.1, 32
+
     def __init__(self, path: str | os.PathLike | None, tree: Any, sources: dict[str, str] | None = None,
                  meta: dict[str, Any] | None = None, *, post_tick: bool = True,
                  flush_every: int = 50, flush_seconds: float = 2.0, level: int = 1,
@@ -394,7 +385,7 @@ class SnapshotRecorder:
         self.path = None if path is None else Path(path)
         #: Where the file is written until :meth:`close` renames it to :attr:`path`.
         self.partial_path = None if path is None else self.path.with_name(f"{self.path.name}.part{os.getpid()}")
-        self._sink = sink
+        self._sink, self._sink_lines, self._sink_at = sink, [], 0.0
         #: Why the sink was dropped (it raised), or None.
         self.sink_error: str | None = None
         self.tree = tree
@@ -450,7 +441,7 @@ class SnapshotRecorder:
             self._file.write(_gzip_member(_line(header), self.level))
             self._file.flush()
         self._emit("header", header)
-        self._last_flush = time.monotonic()
+        self._last_flush = self._sink_at = time.monotonic()
         self.tree.visitors.append(self._visitor)
         if self.post_tick:
             self.tree.add_post_tick_handler(self._post_tick)
@@ -469,6 +460,7 @@ class SnapshotRecorder:
         end: dict[str, Any] = {"end": True, "ticks": self.ticks}
         if error is not None:
             end["error"] = f"{type(error).__name__}: {error}"[:200]
+        self._feed_sink()
         self._emit("end", end)
         if self._file is None:
             return
@@ -548,15 +540,25 @@ class SnapshotRecorder:
             if view is not None:
                 line["view"] = view
         self.ticks += 1
+        now = time.monotonic()
         if self._sink is not None:
-            self._tracker.finish()
-            self._emit("tick", _finished(line))
+            self._sink_lines.append(line)
+            if len(self._sink_lines) >= self.SINK_EVERY or now - self._sink_at >= self.SINK_SECONDS:
+                self._feed_sink(now)
         if self._file is None:
             return line
         self._buffer.append(line)
-        if len(self._buffer) >= self.flush_every or time.monotonic() - self._last_flush >= self.flush_seconds:
+        if len(self._buffer) >= self.flush_every or now - self._last_flush >= self.flush_seconds:
             self.flush()
         return line
+
+    def _feed_sink(self, now: float | None = None) -> None:
+        """Hand the sink the tick lines made since the last time, complete."""
+        self._sink_at = time.monotonic() if now is None else now
+        if self._sink_lines and self._sink is not None:
+            self._tracker.finish()
+            lines, self._sink_lines = [_finished(line) for line in self._sink_lines], []
+            self._emit("ticks", lines)
 
     def _emit(self, kind: str, obj: dict[str, Any]) -> None:
         """Hand a line to the sink; a sink that raises is dropped (see the module docstring)."""

@@ -22,15 +22,16 @@ How it runs
     In a worker (:mod:`consistnav_bt.trials.feed_client`), ``episode_recorder`` gives the
     episode a :class:`~consistnav_bt.debug.recorder.SnapshotRecorder` whose *sink* is an
     ``EpisodeSink`` (and, with ``--snapshots``, its file as before; with neither, no
-    recorder at all). Each line goes, JSON-encoded, into the process's ``FeedClient``
-    queue; a background thread connects and sends. So:
+    recorder at all). The recorder hands the sink its tick lines every 0.1 s or 32 ticks;
+    each batch is one JSON message, written by the process's ``FeedClient`` to its socket
+    without waiting (non-blocking). So:
 
-    - the episode never waits for the feed: a full queue (more than
-      ``MAX_QUEUED_BYTES`` waiting) or a feed that cannot be reached drops the line and
-      counts it. Ticks are deltas (the blackboard's changed keys), so after the first drop
-      the rest of that episode's ticks are dropped too: a listener always holds a gap-free
-      *prefix* of an episode's ticks, and the end says how many were sent and dropped;
-    - at the episode's end the worker waits at most :data:`DRAIN_SECONDS` for its queue to
+    - the episode never waits for the feed: a full buffer (more than
+      ``MAX_QUEUED_BYTES`` waiting) or a feed that cannot be reached drops the message and
+      counts its ticks. Ticks are deltas (the blackboard's changed keys), so after the first
+      drop the rest of that episode's ticks are dropped too: a listener always holds a
+      gap-free *prefix* of an episode's ticks, and the end says how many were sent and dropped;
+    - at the episode's end the worker waits at most :data:`DRAIN_SECONDS` for its buffer to
       leave (on a healthy feed: microseconds), so the end reaches the parent before the
       record does;
     - a feed that failed is tried again at the next episode's header, once.
@@ -187,11 +188,11 @@ class _Header(msgspec.Struct, tag_field="kind", tag="header"):
     header: dict
 
 
-class _Tick(msgspec.Struct, tag_field="kind", tag="tick"):
+class _Ticks(msgspec.Struct, tag_field="kind", tag="ticks"):
     run: str
     episode: str
-    tick: int
-    line: msgspec.Raw
+    first: int
+    lines: list[msgspec.Raw]
 
 
 class _End(msgspec.Struct, tag_field="kind", tag="end"):
@@ -202,7 +203,7 @@ class _End(msgspec.Struct, tag_field="kind", tag="end"):
     dropped: int = 0
 
 
-_DECODER = msgspec.json.Decoder(Union[_Header, _Tick, _End])
+_DECODER = msgspec.json.Decoder(Union[_Header, _Ticks, _End])
 
 
 # -- the parent -------------------------------------------------------------------------------
@@ -387,14 +388,15 @@ class TickFeed:
 
     def _handle(self, msg: Any, mine: set[str]) -> None:
         self.messages += 1
-        if type(msg) is _Tick:
+        if type(msg) is _Ticks:
             ep = self.episodes.get(_key(msg.run, msg.episode))
-            if ep is None or ep.ticks is None or ep.header is None or msg.tick != len(ep.ticks):
+            if ep is None or ep.ticks is None or ep.header is None or msg.first != len(ep.ticks):
                 self.rejected += 1
                 return
-            tick = Tick(msg.tick, bytes(msg.line))
-            ep.ticks.append(tick)
-            self._dispatch("on_tick", ep, tick)
+            for i, raw in enumerate(msg.lines, msg.first):
+                tick = Tick(i, bytes(raw))
+                ep.ticks.append(tick)
+                self._dispatch("on_tick", ep, tick)
         elif type(msg) is _Header:
             ep = self._episode(msg.run, msg.episode)
             if ep.header is not None:  # run labels are unique: an episode starts once
@@ -425,7 +427,10 @@ class TickFeed:
             ep.ticks = None
 
     def _dispatch(self, method: str, *args: Any) -> None:
-        """Queue an event for the listeners (called holding the lock: events keep its order)."""
+        """Queue an event for the listeners (called holding the lock: events keep its order);
+        none if no listener overrides ``method`` (the live page's server reads the state)."""
+        if not any(_overrides(listener, method) for listener in self.listeners):
+            return
         with self._idle:
             self._queued += 1
         self._events.put((method, args))
@@ -438,7 +443,7 @@ class TickFeed:
                 return
             method, args = event
             with self.lock:
-                listeners = list(self.listeners)
+                listeners = [x for x in self.listeners if _overrides(x, method)]
             for listener in listeners:
                 try:
                     getattr(listener, method)(*args)
@@ -451,6 +456,10 @@ class TickFeed:
             with self._idle:
                 self._handled += 1
                 self._idle.notify_all()
+
+
+def _overrides(listener: FeedListener, method: str) -> bool:
+    return getattr(type(listener), method, None) is not getattr(FeedListener, method)
 
 
 def _key(run: str, episode: str) -> str:

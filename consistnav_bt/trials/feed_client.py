@@ -1,4 +1,4 @@
-"""The workers' end of the tick feed: an episode's snapshot lines, queued and sent, never waited for.
+"""The workers' end of the tick feed: an episode's snapshot lines, sent, never waited for.
 
 :mod:`consistnav_bt.trials.feed` describes the feed and holds the parent's end. Here:
 
@@ -7,13 +7,15 @@
   ``--snapshots``, to the feed when the context has a
   :class:`~consistnav_bt.trials.feed.FeedAddress` (``--live``, ``--groot2``), both, or
   neither (None);
-- :class:`EpisodeSink`: the recorder's sink for one episode, the header, each tick line and
-  the end as messages (JSON, ``{"kind": "header"|"tick"|"end", "run", "episode", ...}``);
-  after the first dropped tick the rest of the episode's ticks are dropped (ticks are
-  deltas: the parent holds a gap-free prefix); ``sent`` and ``dropped`` go in the end;
-- :class:`FeedClient`: one per worker process (:func:`client_for`), a queue of at most
-  :data:`MAX_QUEUED_BYTES` and a daemon thread that connects
-  (:func:`multiprocessing.connection.Client`, HMAC-authenticated) and sends. :meth:`put
+- :class:`EpisodeSink`: the recorder's sink for one episode: the header, the tick lines
+  (in the recorder's batches, every 0.1 s or 32 ticks) and the end as messages (JSON,
+  ``{"kind": "header"|"ticks"|"end", "run", "episode", ...}``); after the first dropped
+  batch the rest of the episode's ticks are dropped (ticks are deltas: the parent holds a
+  gap-free prefix); ``sent`` and ``dropped`` (ticks) go in the end;
+- :class:`FeedClient`: one per worker process (:func:`client_for`): a buffer of at most
+  :data:`MAX_QUEUED_BYTES` of ticks, written to the socket without waiting (non-blocking
+  sends from the episode's own thread; a short-lived thread connects,
+  :func:`multiprocessing.connection.Client`, HMAC-authenticated). :meth:`put
   <FeedClient.put>` never blocks; a refused, reset or stuck connection drops the lines and
   counts them; the next episode's header tries again.
 """
@@ -21,6 +23,8 @@
 from __future__ import annotations
 
 import os
+import socket
+import struct
 import threading
 import time
 from collections import deque
@@ -36,10 +40,17 @@ MAX_QUEUED_BYTES = 16 << 20
 
 
 class FeedClient:
-    """A worker process's connection to the feed: a bounded queue and a sending thread.
+    """A worker process's connection to the feed: a bounded buffer, sent without waiting.
 
-    :meth:`put` never blocks: it queues the bytes, or drops them (counted) when more than
-    ``max_bytes`` are waiting or the feed failed. ``failed`` says why the feed failed.
+    :meth:`put` never blocks. It frames the message (the standard library's
+    :class:`~multiprocessing.connection.Connection` framing, which the parent reads with
+    ``recv_bytes``), appends it to a buffer and writes what the socket takes at once (a
+    non-blocking ``send``: one system call, no thread, so no lock handed between threads at
+    every tick); what the socket does not take waits for the next put or :meth:`drain`. A
+    message is dropped (counted in ``dropped``) when more than ``max_bytes`` of ticks are
+    waiting, or the feed failed (``failed`` says why). Connecting (and the HMAC handshake)
+    happens once, in a short-lived thread, so a parent slow to answer costs the episode
+    nothing; until then messages wait in the buffer.
     """
 
     def __init__(self, address: FeedAddress, max_bytes: int = MAX_QUEUED_BYTES):
@@ -48,74 +59,107 @@ class FeedClient:
         self.sent = 0
         self.dropped = 0
         self.failed: str | None = None
-        self._queue: deque[tuple[bytes, int]] = deque()   # (message, bytes it counts)
-        self._bytes = 0                                     # ticks queued or being sent
-        self._busy = False
-        self._cond = threading.Condition()
-        self._thread: threading.Thread | None = None
+        self._buffer = bytearray()
+        self._frames: deque[list[int]] = deque()   # [bytes left, bytes it counts], per message
+        self._counted = 0                            # bytes of ticks waiting (the budget)
+        self._sock: Any = None
+        self._connecting = False
+        self._lock = threading.Lock()
 
     def put(self, data: bytes, force: bool = False) -> bool:
-        """Queue one message; False (and counted) if it was dropped. ``force``: an episode's
-        header and end, which neither count towards nor meet the size limit (one each)."""
-        with self._cond:
+        """Send one message, or buffer it; False (and counted) if it was dropped. ``force``:
+        an episode's header and end, which neither count towards nor meet the size limit."""
+        with self._lock:
             size = 0 if force else len(data)
-            if self.failed is not None or (size and self._bytes + size > self.max_bytes):
+            if self.failed is not None or (size and self._counted + size > self.max_bytes):
                 self.dropped += 1
                 return False
-            self._queue.append((data, size))
-            self._bytes += size
-            if self._thread is None:
-                self._thread = threading.Thread(target=self._send, name="tick-feed-client", daemon=True)
-                self._thread.start()
-            self._cond.notify()
+            frame = struct.pack("!i", len(data)) + data
+            self._buffer += frame
+            self._frames.append([len(frame), size])
+            self._counted += size
+            if self._sock is not None:
+                self._flush()
+            elif not self._connecting:
+                self._connecting = True
+                threading.Thread(target=self._connect, name="tick-feed-connect", daemon=True).start()
             return True
 
     def revive(self) -> None:
         """After a failure, try the feed again (the next :meth:`put` reconnects)."""
-        with self._cond:
-            if self.failed is not None and self._thread is None:
+        with self._lock:
+            if self.failed is not None and not self._connecting:
                 self.failed = None
 
     def drain(self, timeout: float = DRAIN_SECONDS) -> bool:
-        """Wait up to ``timeout`` s for the queue to leave; True if it did."""
+        """Try for up to ``timeout`` s to send what waits; True if nothing waits any more."""
         deadline = time.monotonic() + timeout
-        with self._cond:
-            while (self._queue or self._busy) and self.failed is None:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cond.wait(left)
-            return self.failed is None
+        while True:
+            with self._lock:
+                if self._sock is not None:
+                    self._flush()
+                if self.failed is not None or not self._buffer:
+                    return self.failed is None
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.002)
 
-    def _send(self) -> None:
-        conn = None
+    def _open(self) -> Any:
+        """Connect and authenticate (blocking); the socket, non-blocking."""
+        a = self.address
+        conn = Client((a.host, a.port), family="AF_INET", authkey=a.authkey)
         try:
-            a = self.address
-            conn = Client((a.host, a.port), family="AF_INET", authkey=a.authkey)
-            while True:
-                with self._cond:
-                    while not self._queue:
-                        self._cond.wait()
-                    data, size = self._queue.popleft()
-                    self._busy = True
-                conn.send_bytes(data)
-                with self._cond:
-                    self._bytes -= size
-                    self._busy = False
-                    self.sent += 1
-                    self._cond.notify_all()
-        except Exception as exc:  # noqa: BLE001 - refused, reset, auth: the feed is gone
-            with self._cond:
-                self.failed = f"{type(exc).__name__}: {exc}"[:200]
-                self.dropped += len(self._queue) + self._busy
-                self._queue.clear()
-                self._bytes = 0
-                self._busy = False
-                self._thread = None
-                self._cond.notify_all()
+            sock = socket.socket(fileno=os.dup(conn.fileno()))
         finally:
-            if conn is not None:
-                conn.close()
+            conn.close()
+        sock.setblocking(False)
+        return sock
+
+    def _connect(self) -> None:
+        try:
+            sock = self._open()
+        except Exception as exc:  # noqa: BLE001 - refused, reset, auth: no feed
+            with self._lock:
+                self._connecting = False
+                self._fail(exc)
+            return
+        with self._lock:
+            self._connecting = False
+            self._sock = sock
+            self._flush()
+
+    def _flush(self) -> None:
+        """Write what the socket takes now (holding the lock)."""
+        try:
+            while self._buffer:
+                n = self._sock.send(self._buffer)
+                del self._buffer[:n]
+                while n and self._frames:
+                    head = self._frames[0]
+                    took = min(n, head[0])
+                    head[0] -= took
+                    n -= took
+                    if head[0] == 0:
+                        self._frames.popleft()
+                        self._counted -= head[1]
+                        self.sent += 1
+        except (BlockingIOError, InterruptedError):
+            return
+        except Exception as exc:  # noqa: BLE001 - reset, broken pipe: the feed is gone
+            self._fail(exc)
+
+    def _fail(self, exc: BaseException) -> None:
+        self.failed = f"{type(exc).__name__}: {exc}"[:200]
+        self.dropped += len(self._frames)
+        self._frames.clear()
+        self._buffer.clear()
+        self._counted = 0
+        if self._sock is not None:
+            try:
+                self._sock.close()
+            except OSError:
+                pass
+            self._sock = None
 
 
 _CLIENTS: dict[tuple[str, int], FeedClient] = {}
@@ -148,17 +192,17 @@ class EpisodeSink:
                          "pid": os.getpid(), "header": header})
         self._gap = data is None or not self.client.put(data, force=True)
 
-    def tick(self, line: dict) -> None:
+    def ticks(self, lines: list[dict]) -> None:
         if self._gap:
-            self.dropped += 1
+            self.dropped += len(lines)
             return
-        data = _encoded({"kind": "tick", "run": self.run, "episode": self.episode,
-                         "tick": line["tick"], "line": line})
+        data = _encoded({"kind": "ticks", "run": self.run, "episode": self.episode,
+                         "first": lines[0]["tick"], "lines": lines})
         if data is not None and self.client.put(data):
-            self.sent += 1
+            self.sent += len(lines)
         else:
             self._gap = True
-            self.dropped += 1
+            self.dropped += len(lines)
 
     def end(self, end: dict) -> None:
         data = _encoded({"kind": "end", "run": self.run, "episode": self.episode, "end": end,
