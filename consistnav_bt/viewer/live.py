@@ -32,8 +32,10 @@ serves them to anyone who can reach the port, without authentication.
 
 from __future__ import annotations
 
+import errno
 import html
 import ipaddress
+import socket
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -130,9 +132,12 @@ class LiveServer(FeedListener):
             self.httpd = _Server((bind, int(port)), _Handler)
         except OSError as exc:
             reason = getattr(exc, "strerror", None) or str(exc)
-            raise InputError(f"--live {port}: cannot listen on {bind}:{port} ({reason}); give "
-                             f"another port (--live PORT, or --live 0 for any free one) or stop "
-                             f"what uses it", code="bad-port") from None
+            if isinstance(exc, socket.gaierror) or exc.errno == errno.EADDRNOTAVAIL:
+                fix = "give --live-bind an address of this machine (127.0.0.1, the default, or 0.0.0.0)"
+            else:
+                fix = "give another port (--live PORT, or --live 0 for any free one) or stop what uses it"
+            raise InputError(f"--live {port}: cannot listen on {bind}:{port} ({reason}); {fix}",
+                             code="bad-port") from None
         self.httpd.live = self
         self.host, self.port = self.httpd.server_address[:2]
         self._thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.2},
