@@ -257,3 +257,16 @@ def test_a_client_that_fails_the_handshake_is_refused_and_the_workers_go_on(suit
         result = trial(suite, tmp_path / "out", workers=1, episodes=1, feed=feed)
         assert feed.idle()
     assert sum(e[0] == "tick" for e in seen.events) == result.records[0]["steps"]
+
+
+def test_runs_on_one_feed_are_told_apart_as_an_ablation_s_variants_are(suite, tmp_path):
+    with TickFeed() as feed:
+        seen = feed.add_listener(Collect())
+        a = trial(suite, tmp_path / "a", workers=1, episodes=2, feed=feed, label="pcm")
+        b = trial(suite, tmp_path / "b", workers=1, episodes=2, feed=feed, label="pcm")
+        assert feed.idle()
+        keys = {s["key"] for s in feed.summaries()}
+    assert [e[1] for e in seen.events if e[0] == "run"] == ["pcm", "pcm#2"]
+    assert keys == {f"{run}/{r['episode_id']}" for run, res in (("pcm", a), ("pcm#2", b)) for r in res.records}
+    ends = [e for e in seen.events if e[0] == "end"]
+    assert len(ends) == 4 and all(e[3]["dropped"] == 0 for e in ends)

@@ -177,7 +177,13 @@ def test_the_list_and_an_episode_no_longer_held():
         feed.finish(address.run, RECORD, wait=0)
         s = Stream(server.port, "/events?episode=t/ep1")
         assert poll(lambda: s.of("gone"))
-        assert json.loads(s.of("gone")[0]["data"])["summary"]["failure_cause"] == "timeout"
+        gone = json.loads(s.of("gone")[0]["data"])
+        assert gone["summary"]["failure_cause"] == "timeout" and gone["reason"] == "trimmed"
+        s.close()
+        feed.finish(address.run, {**RECORD, "episode_id": "ep2"}, wait=0)   # no line ever came
+        s = Stream(server.port, "/events?episode=t/ep2")
+        assert poll(lambda: s.of("gone"))
+        assert json.loads(s.of("gone")[0]["data"])["reason"] == "never"
         s.close()
     finally:
         feed.close()
@@ -268,3 +274,12 @@ def test_usage_errors_exit_2(tmp_path, capsys, monkeypatch, extra, message):
     with pytest.raises(SystemExit) as exit_:
         main(trial_argv(tmp_path, *extra))
     assert exit_.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_ablate_with_a_live_port_in_use_is_one_line_too(tmp_path, taken, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    argv = ["ablate", "--suite", "smoke", "--out", str(tmp_path / "abl"), "--no-progress", "--live", str(taken)]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "error[bad-port]" in err[0]
+    assert not (tmp_path / "abl").exists() or not any((tmp_path / "abl").iterdir())

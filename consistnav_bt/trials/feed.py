@@ -421,8 +421,8 @@ class TickFeed:
         return ep
 
     def _trim(self) -> None:
-        held = sorted((e for e in self.episodes.values() if e.finished and e.ticks is not None),
-                      key=lambda e: e.seq)
+        held = sorted((e for e in self.episodes.values()
+                       if e.finished and e.ticks is not None and e.header is not None), key=lambda e: e.seq)
         for ep in held[:max(0, len(held) - self.keep_finished)]:
             ep.ticks = None
 

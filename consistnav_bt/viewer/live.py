@@ -269,7 +269,8 @@ class _StreamState:
         if ep is None or self.end_sent:
             return b"".join(out)
         if ep.ticks is None or ep.header is None and ep.finished:
-            out.append(sse("gone", _json({"key": ep.key, "summary": ep.summary()})))
+            reason = "trimmed" if ep.ticks is None else "never"   # or no tick ever came
+            out.append(sse("gone", _json({"key": ep.key, "summary": ep.summary(), "reason": reason})))
             self.end_sent = True
             return b"".join(out)
         if not self.header_sent and ep.header is not None:

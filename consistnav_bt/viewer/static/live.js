@@ -196,8 +196,10 @@
   Live.prototype._onGone = function (d) {
     this.summary = d.summary;
     this.root.textContent = "";
-    this.root.appendChild(el("p", { className: "banner", text: "The live server no longer holds the ticks of " + d.key +
-      " (" + outcome(d.summary) + "): it keeps the running episodes and the last finished ones. " +
+    var why = d.reason === "never"
+      ? "No tick of " + d.key + " reached the live server (its worker died before it started, or could not reach the feed)"
+      : "The live server no longer holds the ticks of " + d.key + ": it keeps the running episodes and the last finished ones";
+    this.root.appendChild(el("p", { className: "banner", text: why + " (" + outcome(d.summary) + "). " +
       "Record snapshots (--snapshots all) and draw them with consistnav-bt view." }));
   };
 
@@ -218,6 +220,9 @@
     var self = this;
     this.runningList.textContent = "";
     this.finishedList.textContent = "";
+    var runs = Object.create(null);
+    this.episodes.forEach(function (e) { runs[e.run] = true; });
+    var many = Object.keys(runs).length > 1;  // an ablation: say which variant
     this.episodes.forEach(function (e) {
       var s = e.key === self.key && self.summary && self.summary.finished ? self.summary : e;
       var done = s.finished;
@@ -229,7 +234,7 @@
           (e.key === self.key ? " selected" : ""),
         "data-key": e.key, "aria-current": e.key === self.key ? "true" : null,
         onclick: function () { self.show(e.key); }
-      }, [el("span", { className: "mark", text: mark }), el("span", { className: "name", text: e.episode }),
+      }, [el("span", { className: "mark", text: mark }), el("span", { className: "name", text: (many ? e.run + " \u00b7 " : "") + e.episode }),
           el("span", { className: "what muted", text: what })]);
       (done ? self.finishedList : self.runningList).appendChild(el("li", {}, [button]));
     });
