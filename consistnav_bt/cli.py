@@ -28,6 +28,7 @@ SUBCOMMAND_MODULES = (
     "consistnav_bt.interop.cli",
     "consistnav_bt.sim.cli",
     "consistnav_bt.trials.cli",
+    "consistnav_bt.trials.perception_cli",
     "consistnav_bt.demo",
 )
 

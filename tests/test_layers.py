@@ -36,6 +36,8 @@ SIM_ALLOWLIST = {
     "consistnav_bt/trials/episode.py": "the trial worker builds the pybullet world of an episode",
     "consistnav_bt/trials/plan.py": "episode planning builds the suite's scenes and samples episodes",
     "consistnav_bt/trials/suite.py": "a suite's scene params, protocol and files are checked by the scenes module",
+    "consistnav_bt/trials/perception_cli.py": "perception dataset renders a suite's apartments for training",
+    "consistnav_bt/trials/perception_eval.py": "perception eval renders the frames of a suite's episodes",
 }
 
 #: The deprecated paths of the first release and the module each one is now.

@@ -110,6 +110,9 @@ def test_every_knob_is_settable_from_a_mapping():
     for name, value in defaults.items():
         if name == "confusions":
             continue
+        if name == "detector":
+            assert NoiseModel.from_mapping({name: "learned"}).detector == "learned"
+            continue
         new = value * 0.5 if name not in ("far_range", "full_area_frac", "fp_score_max") else value
         assert getattr(NoiseModel.from_mapping({name: new}), name) == new
 
@@ -234,6 +237,17 @@ def test_the_knob_table_is_the_noise_models_fields_and_the_docs_table():
         if knob.kind == "number":
             low = f"{knob.low:g}"
             assert rows[name].startswith(f"[{low}, {knob.high:g}]" if knob.high is not None else f">= {low}"), name
+
+
+def test_the_detector_knob_is_a_choice_with_a_did_you_mean():
+    from consistnav_bt.stack.perception.noise import knob_problems
+
+    assert NoiseModel().detector == "simulated"
+    assert knob_problems({"detector": "learned"}) == []
+    [problem] = knob_problems({"detector": "learnd"})
+    assert problem.path == ("detector",)
+    assert problem.message == ("perception.detector: 'learnd' is not one of simulated, learned; "
+                               "did you mean 'learned'?")
 
 
 @pytest.mark.parametrize("name", ["miss_rate", "score_decay", "itm_noise"])

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -80,6 +81,21 @@ FLOOR_RGB = {
 _DEFAULT_FLOOR = (0.6, 0.58, 0.55)
 
 
+@dataclass(frozen=True)
+class Light:
+    """The TinyRenderer's directional light: where it comes from and how strong it is.
+
+    The defaults are the light every trial renders with (changing them changes every frame,
+    so the golden records); the perception dataset (:mod:`consistnav_bt.sim.dataset`) draws
+    other lights to teach the learned detector what a real camera's lighting varies.
+    """
+
+    direction: tuple[float, float, float] = (0.4, 0.3, 1.0)
+    ambient: float = 0.6
+    diffuse: float = 0.45
+    specular: float = 0.05
+
+
 def wrap_angle(theta: float) -> float:
     """``theta`` wrapped to ``(-pi, pi]``."""
     t = math.fmod(theta + math.pi, 2 * math.pi)
@@ -102,14 +118,18 @@ class PyBulletWorld:
         odometry_noise: relative std of the dead-reckoned pose (0 = exact pose).
         seed: seeds the odometry noise.
         agent_radius: the agent disc (default 0.18 m).
+        light: the renderer's light (default :class:`Light`, what every trial uses); the
+            attribute :attr:`light` may be changed between renders (the render cache is
+            keyed on it too).
 
     Use ``set_start(pose)`` before ``reset()``; without it the agent starts at the spec's
     ``start`` or at the free spot nearest the middle of the largest room.
     """
 
     def __init__(self, spec: SceneSpec, camera: CameraSpec = CameraSpec(), odometry_noise: float = 0.0,
-                 seed: int = 0, agent_radius: float = AGENT_RADIUS_M):
+                 seed: int = 0, agent_radius: float = AGENT_RADIUS_M, light: Light | None = None):
         self.spec = spec
+        self.light = light if light is not None else Light()
         self.camera = camera
         self.odometry_noise = float(odometry_noise)
         self.agent_radius = float(agent_radius)
@@ -306,7 +326,7 @@ class PyBulletWorld:
     def render(self, pose=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """RGB ``uint8[H,W,3]``, depth ``float32[H,W]`` (m, NaN invalid), seg ``int32[H,W]`` at ``pose``."""
         pose = self._pose if pose is None else np.asarray(pose, dtype=float)
-        key = (round(float(pose[0]), 9), round(float(pose[1]), 9), round(float(pose[2]), 9))
+        key = (round(float(pose[0]), 9), round(float(pose[1]), 9), round(float(pose[2]), 9), self.light)
         if key != self._cache_key or self._cache is None:
             self._cache = self._render(pose)
             self._cache_key = key
@@ -321,8 +341,9 @@ class PyBulletWorld:
         view = pb.computeViewMatrix(eye, target, (0, 0, 1), physicsClientId=self._client)
         _, _, rgba, zbuf, raw = pb.getCameraImage(
             cam.width, cam.height, view, self._proj, renderer=pb.ER_TINY_RENDERER, shadow=0,
-            lightDirection=(0.4, 0.3, 1.0), lightAmbientCoeff=0.6, lightDiffuseCoeff=0.45,
-            lightSpecularCoeff=0.05, physicsClientId=self._client)
+            lightDirection=self.light.direction, lightAmbientCoeff=self.light.ambient,
+            lightDiffuseCoeff=self.light.diffuse, lightSpecularCoeff=self.light.specular,
+            physicsClientId=self._client)
         self.render_count += 1
         h, w = cam.height, cam.width
         rgb = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3])

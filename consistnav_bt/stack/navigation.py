@@ -107,10 +107,16 @@ class NavigationStack:
                   seed: int = 0, **params: Any) -> "NavigationStack":
         """A stack with a :class:`SimulatedDetector` over ``world.instances`` and ``world.camera``.
 
-        ``noise`` is a :class:`NoiseModel` or a suite's ``perception:`` mapping.
+        ``noise`` is a :class:`NoiseModel` or a suite's ``perception:`` mapping; with
+        ``detector: learned`` the stack gets the shipped :class:`LearnedDetector` instead
+        (docs/perception.md).
         """
         if not isinstance(noise, NoiseModel):
             noise = NoiseModel.from_mapping(noise)
+        if noise.detector == "learned":
+            from consistnav_bt.stack.perception.learned.detector import LearnedDetector
+
+            return cls(LearnedDetector(), world.camera, **params)
         table = {int(i): o.category for i, o in world.instances.items()}
         return cls(SimulatedDetector(table, noise, seed=seed), world.camera, **params)
 

@@ -72,3 +72,27 @@ class TrialProgress:
         if self._progress is not None:
             self._progress.stop()
             self._progress = None
+
+
+class bar:
+    """``with bar(total, "frames") as advance: advance(n)``: a plain rich progress bar on
+    stderr (elapsed, ETA) for the long ``perception`` commands."""
+
+    def __init__(self, total: int, unit: str, console: Console | None = None):
+        self.total, self.unit = total, unit
+        self._console = console or Console(stderr=True)
+        self._progress: Progress | None = None
+
+    def __enter__(self):
+        self._progress = Progress(
+            TextColumn(f"[bold]{self.unit}"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+            console=self._console, transient=False)
+        self._progress.start()
+        task = self._progress.add_task(self.unit, total=self.total)
+        return lambda n=1: self._progress.update(task, advance=n)
+
+    def __exit__(self, *exc) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None

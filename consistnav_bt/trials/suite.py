@@ -240,8 +240,13 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
     _check_targets(c, doc.get("targets"))
     perception = c.mapping(doc, "perception")
     if perception is not None:
-        for problem in knob_problems(perception.plain()):
+        problems = knob_problems(perception.plain())
+        for problem in problems:
             c.err(c.under(perception, problem.path, key=problem.at_key), problem.message)
+        if not problems and perception.plain().get("detector") == "learned":
+            message = learned_detector_problem()
+            if message is not None:
+                c.err(perception.get("detector"), message)
     protocol = c.mapping(doc, "protocol")
     if protocol is not None:
         for key, message in protocol_problems(protocol.plain()):
@@ -257,6 +262,23 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
                  perception=plain.get("perception") or {}, protocol=plain.get("protocol") or {},
                  description=plain.get("description") or "",
                  digest=hashlib.sha256(text.encode()).hexdigest(), positions=_positions(doc))
+
+
+def learned_detector_problem() -> str | None:
+    """Why ``perception: {detector: learned}`` cannot run here (no torch, or missing or
+    corrupt shipped weights: checked by hash, without importing torch), or None."""
+    import importlib.util
+
+    from consistnav_bt.stack.perception.learned.weights import WeightsError, check_weights
+
+    if importlib.util.find_spec("torch") is None:
+        return ("perception.detector: learned needs torch; install it with "
+                "pip install 'consistnav-bt[learned]'")
+    try:
+        check_weights()
+    except WeightsError as exc:
+        return f"perception.detector: learned: {exc.file}: {exc.message}"
+    return None
 
 
 def _shown(v: Value) -> str:

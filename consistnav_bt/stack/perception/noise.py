@@ -66,8 +66,9 @@ class NoiseConfigError(InputError):
 class Knob:
     """One knob of :class:`NoiseModel`: its inclusive range and what it means.
 
-    ``low``/``high`` None mean unbounded; ``kind`` is ``"number"`` or ``"confusions"``
-    (the ``{true: {label: p}}`` rows). The default is the :class:`NoiseModel` field's.
+    ``low``/``high`` None mean unbounded; ``kind`` is ``"number"``, ``"confusions"``
+    (the ``{true: {label: p}}`` rows) or ``"choice"`` (one of ``choices``). The default is
+    the :class:`NoiseModel` field's.
     """
 
     name: str
@@ -75,6 +76,7 @@ class Knob:
     high: float | None
     meaning: str
     kind: str = "number"
+    choices: tuple[str, ...] = ()
 
 
 #: Every knob a suite's ``perception:`` may set, in :class:`NoiseModel`'s field order: the
@@ -106,6 +108,9 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("itm_other", 0.0, 1.0, "mean ITM of anything else (and of false positives)"),
     Knob("itm_noise", 0.0, 1.0, "std of ITM noise"),
     Knob("frame_itm_background", 0.0, 1.0, "whole-frame ITM with nothing relevant in view"),
+    Knob("detector", None, None, "simulated: segmentation + the knobs above; learned: the shipped "
+         "torch detector and verifier (docs/perception.md), which ignores the knobs above",
+         kind="choice", choices=("simulated", "learned")),
 )}
 
 #: Pairs of knobs that must be ordered: ``(lower, upper, strictly)``.
@@ -157,6 +162,7 @@ def _value_problems(values: Mapping[str, Any], written: set) -> list[Problem]:
     bad: set[str] = set()
     for name, knob in KNOBS.items():
         found = _confusion_problems(values[name]) if knob.kind == "confusions" \
+            else _choice_problems(name, values[name], knob) if knob.kind == "choice" \
             else _number_problems(name, values[name], knob)
         if found:
             bad.add(name)
@@ -182,6 +188,13 @@ def _number_problems(name: str, value: Any, knob: Knob) -> list[Problem]:
     if knob.high is not None and value > knob.high:
         return [Problem((name,), f"perception.{name}: {value!r} is above the maximum {knob.high}")]
     return []
+
+
+def _choice_problems(name: str, value: Any, knob: Knob) -> list[Problem]:
+    if value in knob.choices:
+        return []
+    return [Problem((name,), f"perception.{name}: {value!r} is not one of "
+                             f"{', '.join(knob.choices)}{_suggest(str(value), knob.choices)}")]
 
 
 def _confusion_problems(confusions: Any) -> list[Problem]:
@@ -251,6 +264,10 @@ class NoiseModel:
 
     ``confusions`` overrides rows of the confusion matrix: ``{true: {label: p, ...}}``; a
     row's probabilities must sum to at most 1 (the rest keeps the true label).
+
+    ``detector`` picks the detector itself: ``simulated`` (this model, the default) or
+    ``learned`` (:class:`~consistnav_bt.stack.perception.learned.detector.LearnedDetector`,
+    whose errors come from pixels; the other knobs do not apply to it).
     """
 
     miss_rate: float = 0.15
@@ -277,6 +294,7 @@ class NoiseModel:
     itm_other: float = 0.06
     itm_noise: float = 0.07
     frame_itm_background: float = 0.05
+    detector: str = "simulated"
 
     def __post_init__(self):
         problem = self.problem()

@@ -400,3 +400,12 @@
 - file: interop/nested_too_deep.xml
   argv: [import, "{file}", -o, "{tmp}/t.yaml"]
   expect: xml-too-large
+- file: suites/perception_unknown_detector.yaml
+  argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
+  expect: bad-suite
+- file: suites/perception_unknown_detector.yaml
+  argv: [perception, eval, --suite, "{file}", --episodes, "1"]
+  expect: bad-suite
+- file: suites/perception_unknown_detector.yaml
+  argv: [perception, dataset, --suite, "{file}", --out, "{tmp}/data"]
+  expect: bad-suite
