@@ -187,3 +187,15 @@ def test_the_stack_runs_the_learned_detector_when_the_suite_says_so():
         assert d.mask.shape == (240, 320) and d.mask.any() and d.instance_id == -1
     assert any(d.position is not None for d in found)
     assert stack.stats["detector_errors"] == 0
+
+
+def test_the_model_card_quotes_the_card_json():
+    """MODEL_CARD.md (for people) and card.json (for the loader) say the same: the hashes,
+    the frame count, the check-set and val figures."""
+    card = wts.read_card()
+    text = (wts.SHIPPED / "MODEL_CARD.md").read_text()
+    for kind in ("detector", "verifier"):
+        assert card["files"][kind]["sha256"] in text, kind
+    assert f"{card['data']['frames']:,} frames" in text
+    assert f"mAP50 {card['check']['mAP50']:.3f}" in text
+    assert f"mAP50 {card['metrics']['val']['mAP50']:.3f}" in text

@@ -110,3 +110,16 @@ def test_the_wheel_carries_the_viewer_script_and_style(installed, tmp_path):
     assert proc.returncode == 0, proc.stderr
     text = page.read_text(encoding="utf-8")
     assert "function Viewer(" in text and ".tree ul" in text and "sortEpisodes" not in text
+
+
+def test_the_wheel_carries_the_learned_detectors_weights_and_card(installed):
+    """The weights, card.json and MODEL_CARD.md travel as package data, and the installed
+    copy passes its own hash check (no torch needed for the check)."""
+    proc = _run([installed["py"], "-c",
+                 "from consistnav_bt.stack.perception.learned.weights import SHIPPED, check_weights; "
+                 "card = check_weights(); print(SHIPPED); print((SHIPPED / 'MODEL_CARD.md').is_file()); "
+                 "print(sorted(card['files']))"], cwd=installed["work"], env=installed["env"])
+    assert proc.returncode == 0, proc.stderr
+    where, has_card, files = proc.stdout.splitlines()
+    assert Path(where).resolve().is_relative_to(installed["venv"].resolve())
+    assert has_card == "True" and files == "['detector', 'verifier']"

@@ -67,8 +67,8 @@ def register(subparsers) -> None:
                    help="detector optimiser steps (default: the training config's)")
     t.add_argument("--verifier-steps", type=_positive, default=None, metavar="N",
                    help="verifier optimiser steps (default: the training config's)")
-    t.add_argument("--threads", type=_positive, default=2, metavar="N",
-                   help="torch threads (fixed, for reproducibility; default 2)")
+    t.add_argument("--threads", type=_positive, default=1, metavar="N",
+                   help="torch threads (fixed, for reproducibility; default 1: on a shared machine a second thread mostly spin-waits)")
     t.set_defaults(func=cmd_train)
 
     e = sub.add_parser("eval", help="precision, recall, AP50, confusions, verifier AUC/ECE, ms per frame")

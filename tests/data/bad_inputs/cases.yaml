@@ -403,9 +403,9 @@
 - file: suites/perception_unknown_detector.yaml
   argv: [trial, --tree, trees/consistnav.yaml, --suite, "{file}", --out, "{tmp}/out", --no-progress]
   expect: bad-suite
-- file: suites/perception_unknown_detector.yaml
+- file: suites/perception_detector_typo_eval.yaml
   argv: [perception, eval, --suite, "{file}", --episodes, "1"]
   expect: bad-suite
-- file: suites/perception_unknown_detector.yaml
+- file: suites/perception_dataset_duplicate_seed.yaml
   argv: [perception, dataset, --suite, "{file}", --out, "{tmp}/data"]
   expect: bad-suite

@@ -36,7 +36,7 @@ class TrainConfig:
     """What training does; the defaults are the shipped weights' (about 12 min on 2 idle cores)."""
 
     seed: int = 0
-    threads: int = 2
+    threads: int = 1
     detector_steps: int = 2500
     detector_batch: int = 16
     detector_lr: float = 4e-3
