@@ -56,7 +56,7 @@ def frame_times(episodes, max_frames: int = 40) -> dict:
         det.detect(obs, cam, "bed")
         total.append((time.perf_counter() - t0) * 1e3)
         t0 = time.perf_counter()
-        det.probabilities(f.rgb)
+        det._classify(f.rgb)
         nets.append((time.perf_counter() - t0) * 1e3)
     return {"frames": len(frames), "threads": torch.get_num_threads(),
             "median_ms": statistics.median(total), "mean_ms": statistics.fmean(total),
@@ -149,6 +149,7 @@ def main(argv=None) -> None:
     step = {d: {k: float(np.mean([r[k] for r in runs])) for k in runs[0]} for d, runs in steps.items()}
     acc = {d: evaluate_suite(suite, args.episodes, d, None) for d in ("learned", "simulated")}
     mem = worker_memory(args.steps)
+    speed["over_render"] = speed["median_ms"] / step["learned"]["render"]
     result = {"detect": speed, "step": step, "memory": mem,
               "accuracy": {d: {"mAP50": r["mAP50"], "frames": r["frames"], "confusions": r["confusions"],
                                "categories": {c: v["ap50"] for c, v in r["categories"].items()},
@@ -161,6 +162,8 @@ def main(argv=None) -> None:
     print(f"| detector + verifier, 320x240, 1 thread | median {speed['median_ms']:.2f} ms, mean "
           f"{speed['mean_ms']:.2f} ms ({speed['frames']} frames; SegNet alone {speed['segnet_median_ms']:.2f} ms) | <= 8 ms |")
     s = step["learned"]
+    print(f"| detector + verifier / TinyRenderer render, same run | {speed['median_ms'] / s['render']:.3f} "
+          f"(so {speed['median_ms'] / s['render'] * 25:.1f} ms at an idle 25 ms render) | (load-independent) |")
     print(f"| step / render, learned detector | {s['step_over_render']:.2f} (render {s['render']:.1f} ms, "
           f"perceive {s['perceive']:.1f}, map {s['map']:.1f}, plan {s['plan']:.1f}) | <= 2.2 |")
     s = step["simulated"]

@@ -69,28 +69,33 @@ class LearnedDetector:
 
     def probabilities(self, rgb: np.ndarray) -> np.ndarray:
         """Class probabilities ``float32[C, h, w]`` of a frame on the output grid."""
+        return self._classify(rgb)[0]
+
+    def _classify(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(probabilities [C, h, w], most probable class [h, w], its probability [h, w])``."""
         torch = self._torch
-        x = torch.from_numpy(np.ascontiguousarray(detector_input(rgb, INPUT_DOWNSAMPLE).transpose(2, 0, 1)))
+        x = torch.from_numpy(detector_input(rgb, INPUT_DOWNSAMPLE)).permute(2, 0, 1)[None].float()
         with torch.inference_mode():
-            logits = self.detector(x[None].float())[0]
-            return torch.softmax(logits, dim=0).numpy()
+            prob = torch.softmax(self.detector(x.contiguous(memory_format=torch.channels_last))[0], dim=0)
+            conf, cls = prob.max(dim=0)
+            return prob.numpy(), cls.numpy().astype(np.uint8), conf.numpy()
 
     def verify(self, rgb: np.ndarray, boxes: list[tuple[int, int, int, int]]) -> np.ndarray:
         """The verifier's class probabilities ``float32[K, C]`` of the crops around ``boxes``."""
         if not boxes:
             return np.zeros((0, len(CLASSES)), dtype=np.float32)
         torch = self._torch
-        crops = np.stack([square_crop(rgb, b, CROP) for b in boxes]).transpose(0, 3, 1, 2)
+        crops = torch.from_numpy(np.stack([square_crop(rgb, b, CROP) for b in boxes])).permute(0, 3, 1, 2)
         with torch.inference_mode():
-            logits = self.verifier(torch.from_numpy(np.ascontiguousarray(crops)).float())
+            logits = self.verifier(crops.float().contiguous(memory_format=torch.channels_last))
             return torch.softmax(logits, dim=1).numpy()
 
-    def regions(self, prob: np.ndarray, shape: tuple[int, int]) -> list[tuple[str, float, tuple, np.ndarray]]:
-        """``(category, score, box, mask)`` of every region (steps 2 of the module docstring)."""
+    def regions(self, cls: np.ndarray, conf: np.ndarray, shape: tuple[int, int]
+                ) -> list[tuple[str, float, tuple, np.ndarray]]:
+        """``(category, score, box, mask)`` of every region of the class map ``cls`` with its
+        probabilities ``conf`` (step 2 of the module docstring)."""
         import cv2
 
-        cls = prob.argmax(axis=0).astype(np.uint8)
-        conf = prob.max(axis=0)
         s = self._stride
         h, w = shape
         out = []
@@ -116,7 +121,8 @@ class LearnedDetector:
     def detect(self, obs: Observation, camera: CameraSpec, target: str) -> list[Detection]:
         """Detections in ``obs.rgb`` with verifier ITM for ``target`` (module docstring)."""
         rgb = np.asarray(obs.rgb)
-        found = self.regions(self.probabilities(rgb), rgb.shape[:2])
+        _, cls, conf = self._classify(rgb)
+        found = self.regions(cls, conf, rgb.shape[:2])
         p = self.verify(rgb, [b for _, _, b, _ in found])
         t = CLASSES.index(target) if target in CLASSES else None
         probs = [float(p[k, t]) if t is not None else 0.0 for k in range(len(found))]

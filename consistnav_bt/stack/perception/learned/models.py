@@ -105,6 +105,27 @@ class CropNet(nn.Module):
         return self.head(f.mean(dim=(2, 3)))
 
 
+def fold_batch_norms(net: nn.Module) -> nn.Module:
+    """``net`` (in eval mode) with every convolution followed by a batch norm folded into one
+    convolution with a bias, the norm replaced by an identity: the same function (to float
+    rounding, about 1e-5 of the logits), fewer passes over memory at inference."""
+    for mod in net.modules():
+        if not isinstance(mod, nn.Sequential):
+            continue
+        for i in range(len(mod) - 1):
+            conv, bn = mod[i], mod[i + 1]
+            if not (isinstance(conv, nn.Conv2d) and isinstance(bn, nn.BatchNorm2d)):
+                continue
+            scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+            bias = conv.bias if conv.bias is not None else torch.zeros_like(bn.running_mean)
+            fused = nn.Conv2d(conv.in_channels, conv.out_channels, conv.kernel_size, conv.stride,
+                              conv.padding, conv.dilation, bias=True)
+            fused.weight.data = (conv.weight * scale.reshape(-1, 1, 1, 1)).detach()
+            fused.bias.data = ((bias - bn.running_mean) * scale + bn.bias).detach()
+            mod[i], mod[i + 1] = fused, nn.Identity()
+    return net
+
+
 def build(kind: str) -> nn.Module:
     """A fresh network by name: ``detector`` (:class:`SegNet`) or ``verifier`` (:class:`CropNet`)."""
     return {"detector": SegNet, "verifier": CropNet}[kind]()

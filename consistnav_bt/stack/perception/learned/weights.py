@@ -78,10 +78,11 @@ def check_weights(folder: str | Path | None = None) -> dict:
 
 @functools.lru_cache(maxsize=2)
 def load_networks(folder: str | None = None):
-    """``(detector, verifier, card)``: the checked weights loaded, in eval mode (cached)."""
+    """``(detector, verifier, card)``: the checked weights loaded, in eval mode (cached),
+    batch norms folded into the convolutions and in channels-last layout (inference only)."""
     import torch
 
-    from consistnav_bt.stack.perception.learned.models import build
+    from consistnav_bt.stack.perception.learned.models import build, fold_batch_norms
 
     root = Path(folder) if folder is not None else SHIPPED
     card = check_weights(root)
@@ -94,5 +95,5 @@ def load_networks(folder: str | None = None):
         except Exception as exc:  # noqa: BLE001 - a file that passed the hash but does not load
             raise WeightsError(f"cannot load the {kind} weights ({type(exc).__name__}); {_FIX}",
                                root / name) from None
-        nets.append(net.eval())
+        nets.append(fold_batch_norms(net.eval()).to(memory_format=torch.channels_last))
     return nets[0], nets[1], card
