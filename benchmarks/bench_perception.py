@@ -3,8 +3,9 @@
 Four measurements, each against its target (issue 12):
 
 1. **detector + verifier ms per frame** at 320x240 on one core (``torch.set_num_threads(1)``):
-   :meth:`LearnedDetector.detect` on the frames of the first ``--episodes`` episodes of
-   ``--suite`` (median and mean; the networks alone beside it). Target <= 8 ms.
+   :meth:`LearnedDetector.detect` on the frames of the first 10 episodes of ``--suite``,
+   three passes, the best pass's median and mean (the machine is shared), the detector
+   network alone beside it, and the ratio to the same run's render. Target <= 8 ms.
 2. **step / render**: a frontier walk (as ``bench_step``: the 12-turn scan, then the
    stack's own frontier choice and planner) with the learned detector in the stack; the
    whole step (render + perceive + maps + plan) over the TinyRenderer render alone.
@@ -37,8 +38,13 @@ from consistnav_bt.stack.navigation import NavigationStack
 from consistnav_bt.task import LEFT
 
 
-def frame_times(episodes, max_frames: int = 40) -> dict:
-    """Per-frame ``detect`` times of the learned detector on one thread (ms)."""
+def frame_times(episodes, max_frames: int = 40, passes: int = 3) -> dict:
+    """Per-frame ``detect`` times of the learned detector on one thread (ms).
+
+    ``passes`` passes over the same frames; each pass's median is reported, and the best
+    pass is the headline (the machine is shared: a pass that another process interrupted
+    less is nearer the cost of the code).
+    """
     import torch
 
     from consistnav_bt.sim.dataset import episode_frames
@@ -47,19 +53,26 @@ def frame_times(episodes, max_frames: int = 40) -> dict:
     det = LearnedDetector(threads=1)
     cam = CameraSpec()
     frames = [f for spec, ep, _ in episodes for f in episode_frames(spec, ep, max_frames=max_frames)]
-    for f in frames[:5]:  # warm-up: first calls allocate
-        det.detect(Observation(f.rgb, f.depth, f.seg, f.pose), cam, "bed")
-    total, nets = [], []
-    for f in frames:
-        obs = Observation(f.rgb, f.depth, f.seg, f.pose)
+    obs = [Observation(f.rgb, f.depth, f.seg, f.pose) for f in frames]
+    for o in obs[:5]:  # warm-up: first calls allocate
+        det.detect(o, cam, "bed")
+    medians, means, nets = [], [], []
+    for _ in range(passes):
+        total = []
+        for o in obs:
+            t0 = time.perf_counter()
+            det.detect(o, cam, "bed")
+            total.append((time.perf_counter() - t0) * 1e3)
+        medians.append(statistics.median(total))
+        means.append(statistics.fmean(total))
+    for o in obs:
         t0 = time.perf_counter()
-        det.detect(obs, cam, "bed")
-        total.append((time.perf_counter() - t0) * 1e3)
-        t0 = time.perf_counter()
-        det._classify(f.rgb)
+        det._classify(o.rgb)
         nets.append((time.perf_counter() - t0) * 1e3)
-    return {"frames": len(frames), "threads": torch.get_num_threads(),
-            "median_ms": statistics.median(total), "mean_ms": statistics.fmean(total),
+    best = int(min(range(passes), key=lambda k: medians[k]))
+    return {"frames": len(frames), "threads": torch.get_num_threads(), "passes": passes,
+            "median_ms": medians[best], "mean_ms": means[best],
+            "pass_medians_ms": [round(m, 2) for m in medians],
             "segnet_median_ms": statistics.median(nets)}
 
 
@@ -160,7 +173,8 @@ def main(argv=None) -> None:
         return
     print(f"| measure | figure | target |\n| --- | --- | --- |")
     print(f"| detector + verifier, 320x240, 1 thread | median {speed['median_ms']:.2f} ms, mean "
-          f"{speed['mean_ms']:.2f} ms ({speed['frames']} frames; SegNet alone {speed['segnet_median_ms']:.2f} ms) | <= 8 ms |")
+          f"{speed['mean_ms']:.2f} ms (best of {speed['passes']} passes over {speed['frames']} frames; "
+          f"pass medians {speed['pass_medians_ms']}; SegNet alone {speed['segnet_median_ms']:.2f} ms) | <= 8 ms |")
     s = step["learned"]
     print(f"| detector + verifier / TinyRenderer render, same run | {speed['median_ms'] / s['render']:.3f} "
           f"(so {speed['median_ms'] / s['render'] * 25:.1f} ms at an idle 25 ms render) | (load-independent) |")
