@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 #: In the order of the layers: engine, executive, world, stack, snapshots, trials.
-BENCHMARKS = ("compile", "tick_overhead", "memory", "executive_tick", "render", "step",
+BENCHMARKS = ("compile", "tick_overhead", "memory", "executive_tick", "render", "step", "perception",
               "snapshots", "viewer", "trials")
 
 
