@@ -115,7 +115,8 @@ class Detection:
             look-alikes and hallucinates false positives).
         score: detector confidence in [0, 1].
         box: ``(x0, y0, x1, y1)`` pixel box, inclusive-exclusive.
-        mask: ``bool[H, W]`` mask or None.
+        mask: the object's pixels: ``bool[H, W]`` over the frame, or ``bool[y1 - y0, x1 - x0]``
+            over the box (cheaper; what the shipped detectors give), or None (the whole box).
         itm: image-text-matching score in [0, 1] (a BLIP-2 ITM stand-in).
         position: world ``(x, y)`` of the object's estimated centre, filled by projection
             from depth, intrinsics and pose (None until projected or if projection failed).

@@ -184,7 +184,8 @@ def test_the_stack_runs_the_learned_detector_when_the_suite_says_so():
     assert found, "a full turn in an apartment sees something"
     for d in found:
         assert d.category in CATEGORIES and 0 < d.score <= 1 and ITM_LOW <= d.itm <= ITM_HIGH
-        assert d.mask.shape == (240, 320) and d.mask.any() and d.instance_id == -1
+        x0, y0, x1, y1 = d.box
+        assert d.mask.shape == (y1 - y0, x1 - x0) and d.mask.any() and d.instance_id == -1
     assert any(d.position is not None for d in found)
     assert stack.stats["detector_errors"] == 0
 

@@ -142,3 +142,41 @@ def test_value_map_confidence_weighted_fusion():
     assert abs(vm.confidence[r, c] - (c_old ** 2 + c_new ** 2) / (c_old + c_new)) < 1e-4
     assert vm.value_at(axis)[0] > 0.6
     assert vm.value_at(np.array([[-3.0, 0.0]]))[0] == 0.0       # never seen
+
+
+# -- the grid-resolution lattice (speed issue): same maps within a stated tolerance ------------
+def _furnished():
+    return room(7.0, 5.0) + [(1, (1.5, 1.0), (0.9, 0.5, 0.8), 0.3), (2, (-2.0, -1.2), (0.5, 0.5, 1.0), 0.0),
+                             (3, (0.5, -1.6), (1.6, 0.8, 0.45), 0.0), (4, (-1.0, 1.5), (0.3, 0.3, 0.25), 0.7)]
+
+
+def _walk(occ, camera):
+    for pose in [(0.0, 0.0), (2.0, -0.5), (-2.2, 0.4)]:
+        for k in range(12):
+            p = np.array([pose[0], pose[1], k * math.radians(30)])
+            depth, _ = render(_furnished(), p, camera)
+            occ.update(depth, p, camera)
+    return occ
+
+
+def _agreement(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of two boolean grids."""
+    return float((a & b).sum()) / max(1, int((a | b).sum()))
+
+
+def test_grid_strides_follow_camera_and_cell_size():
+    from consistnav_bt.stack.mapping.occupancy import grid_strides
+    assert grid_strides(CameraSpec(width=320, height=240), 0.05) == (1, 3)
+    assert grid_strides(CameraSpec(width=640, height=480), 0.05) == (3, 7)
+    assert grid_strides(CameraSpec(width=320, height=240), 0.01) == (1, 1)  # finer grid: every pixel
+
+
+def test_maps_at_grid_resolution_equal_full_resolution_maps_within_tolerance():
+    # Tolerance (docs/stack.md): IoU >= 0.97 on explored cells and >= 0.90 on occupied cells
+    # between the map read on the grid's lattice and the map read at every pixel.
+    for cam in (CameraSpec(width=320, height=240), CameraSpec(width=640, height=480)):
+        fast = _walk(OccupancyMap(size_m=16.0), cam)
+        full = _walk(OccupancyMap(size_m=16.0, column_stride=1, row_stride=1), cam)
+        assert fast.lattice(cam).cs * fast.lattice(cam).rs > 1   # really sparser
+        assert _agreement(fast.explored, full.explored) >= 0.97, cam
+        assert _agreement(fast.occupied, full.occupied) >= 0.90, cam

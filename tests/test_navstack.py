@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from stack_synthetic import observation, room
 
@@ -144,3 +146,35 @@ def test_leaves_run_a_frontier_episode_in_pybullet(tmp_path):
         assert travelled > 1.0
         assert stack.occupancy.explored.sum() * stack.occupancy.resolution ** 2 > 20.0
         assert stack.stats["detector_errors"] == 0 and stack.stats["frames"] == 80
+
+
+def _step_peak_bytes(camera) -> int:
+    """tracemalloc peak of perceive + update_maps over 12 steps after 12 warm-up steps."""
+    import tracemalloc
+
+    boxes = room(7.0, 5.0) + [(1, (1.5, 1.0), (0.9, 0.5, 0.8), 0.3), (2, (-2.0, -1.2), (0.5, 0.5, 1.0), 0.0)]
+    stack = NavigationStack(SimulatedDetector({1: "chair", 2: "plant"}), camera)
+    frames = [observation(boxes, (0.0, 0.0, k * math.radians(30)), camera, step=k) for k in range(24)]
+    for obs in frames[:12]:
+        stack.update_maps(obs, stack.perceive(obs, "chair"), "chair")
+    peak = 0
+    tracemalloc.start()
+    try:
+        for obs in frames[12:]:
+            tracemalloc.reset_peak()
+            base = tracemalloc.get_traced_memory()[0]
+            stack.update_maps(obs, stack.perceive(obs, "chair"), "chair")
+            peak = max(peak, tracemalloc.get_traced_memory()[1] - base)
+    finally:
+        tracemalloc.stop()
+    return peak
+
+
+def test_a_step_allocates_no_array_of_the_frames_size():
+    # Deterministic proxy for "no per-step allocation of full-frame arrays": a step's peak of
+    # new memory does not grow with the camera (640x480 has 4x the pixels of 320x240) and stays
+    # below two float32 frames at 640x480 (before the lattice: 6.3 MB and 19 MB).
+    small = _step_peak_bytes(CameraSpec(width=320, height=240))
+    large = _step_peak_bytes(CameraSpec(width=640, height=480))
+    assert large <= 1.25 * small + 64 * 1024, (small, large)
+    assert large < 2 * 640 * 480 * 4, large

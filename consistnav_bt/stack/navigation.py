@@ -41,7 +41,7 @@ from consistnav_bt.stack.mapping.frontiers import frontiers_in_window
 from consistnav_bt.stack.mapping.occupancy import OccupancyMap
 from consistnav_bt.stack.mapping.value_map import ValueMap
 from consistnav_bt.stack.perception.noise import NoiseModel
-from consistnav_bt.stack.perception.projection import box_mask, project_mask
+from consistnav_bt.stack.perception.projection import project_mask
 from consistnav_bt.stack.perception.simulated import SimulatedDetector
 from consistnav_bt.stack.planning.actions import blocked_cells_ahead, follow_path
 from consistnav_bt.stack.planning.geodesic import GeodesicNav, GeodesicPlanner
@@ -56,7 +56,7 @@ DEFAULTS: dict[str, Any] = {
     "agent_radius": AGENT_RADIUS_M,
     "clearance_m": 0.07,
     "plan_factor": 2,
-    "plan_margin_m": 1.5,
+    "plan_margin_m": 0.75,
     "frontier_min_size": 8,
     "lookahead_m": 0.35,
     "turn_threshold_deg": 15.0,
@@ -101,6 +101,8 @@ class NavigationStack:
         self._frame_value: float = 0.0
         self._have_frame = False
         self._clean: tuple[Any, np.ndarray | None] | None = None
+        self._buffers: tuple | None = None
+        self._flip = 0
 
     @classmethod
     def for_world(cls, world: Any, noise: NoiseModel | Mapping[str, Any] | None = None,
@@ -126,23 +128,38 @@ class NavigationStack:
 
     # -- bad input ------------------------------------------------------------------------
     def _sanitise(self, obs: Observation) -> np.ndarray | None:
-        """The frame's depth with every invalid value as NaN, or None for an unusable frame."""
+        """The frame's depth with every invalid value as NaN, or None for an unusable frame.
+
+        Written into one of two buffers allocated once per camera (alternating, so the
+        previous step's sanitised depth stays intact for one more step); no array of the
+        frame's size is allocated per step.
+        """
         cam = self.camera
         depth = np.asarray(obs.depth) if obs.depth is not None else np.zeros((0, 0))
         if depth.ndim != 2 or depth.shape != (cam.height, cam.width):
             self.stats["empty_frames"] += 1
             return None
-        depth = depth.astype(np.float32, copy=True)
-        bad = np.isinf(depth)
-        nbad = int(bad.sum())
+        if self._buffers is None:
+            shape = (cam.height, cam.width)
+            self._buffers = ([np.empty(shape, np.float32), np.empty(shape, np.float32)],
+                             np.empty(shape, bool), np.empty(shape, bool))
+        (pair, bad, tmp) = self._buffers
+        self._flip ^= 1
+        out = pair[self._flip]
+        np.copyto(out, depth, casting="unsafe")
+        np.isinf(out, out=bad)
+        nbad = int(np.count_nonzero(bad))
         if nbad:
             self.stats["nonfinite_depth_frames"] += 1
             self.stats["nonfinite_depth_pixels"] += nbad
         with np.errstate(invalid="ignore"):
-            depth[bad | (depth < cam.depth_min) | (depth > cam.depth_max)] = np.nan
-        if np.isnan(depth).all():
+            bad |= np.less(out, cam.depth_min, out=tmp)
+            bad |= np.greater(out, cam.depth_max, out=tmp)
+        np.copyto(out, np.float32(np.nan), where=bad)
+        np.isnan(out, out=tmp)
+        if tmp.all():
             self.stats["no_depth_frames"] += 1
-        return depth
+        return out
 
     def _pose(self, obs: Observation) -> np.ndarray | None:
         pose = np.asarray(obs.pose, dtype=float).reshape(-1)
@@ -173,9 +190,8 @@ class NavigationStack:
             self.last_error = f"{type(exc).__name__}: {exc}"
             detections = []
         for det in detections:
-            mask = det.mask if det.mask is not None and det.mask.shape == depth.shape \
-                else box_mask(depth.shape, det.box)
-            placed = project_mask(depth, mask, self.camera, pose)
+            mask = det.mask if det.mask is not None else _box_ones(det.box)
+            placed = project_mask(depth, mask, self.camera, pose, box=det.box)
             if placed is None:
                 det.position, det.distance = None, None
                 self.stats["unprojected_detections"] += 1
@@ -232,8 +248,8 @@ class NavigationStack:
             self._frontiers = []
             return self._frontiers
         win = win.grow(2, occ.shape)
-        found = frontiers_in_window(occ.explored, occ.occupied, ~pl.inflated, win, occ.frame,
-                                    int(self.params["frontier_min_size"]))
+        found = frontiers_in_window(occ.explored, occ.occupied_in(win), ~pl.inflated[win.slices], win,
+                                    occ.frame, int(self.params["frontier_min_size"]))
         if not found:
             self._frontiers = []
             return self._frontiers
@@ -256,3 +272,9 @@ class NavigationStack:
             return LEFT, None
         action = follow_path(self.pose, path, self.params["lookahead_m"], self.params["turn_threshold_deg"])
         return action, path
+
+
+def _box_ones(box: tuple[int, int, int, int]) -> np.ndarray:
+    """A box-local all-True mask: a detection without a mask is placed from its whole box."""
+    x0, y0, x1, y1 = (int(v) for v in box)
+    return np.ones((max(0, y1 - y0), max(0, x1 - x0)), dtype=bool)

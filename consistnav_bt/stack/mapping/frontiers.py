@@ -46,8 +46,11 @@ def find_frontiers(explored: np.ndarray, occupied: np.ndarray, navigable: np.nda
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     out = []
     for contour in contours:
+        if len(contour) < min_size:  # fewer points than min_size: fewer distinct cells too
+            continue
         xy = contour.reshape(-1, 2)
-        cells = np.unique(xy[:, ::-1], axis=0)           # (row, col)
+        flat = np.unique(xy[:, 1].astype(np.int64) * mask.shape[1] + xy[:, 0])  # sorted (row, col)
+        cells = np.stack([flat // mask.shape[1], flat % mask.shape[1]], axis=1)
         if len(cells) < min_size:
             continue
         ok = navigable[cells[:, 0], cells[:, 1]]
@@ -66,9 +69,16 @@ def frontiers_in_window(explored: np.ndarray, occupied: np.ndarray, navigable: n
     """:func:`find_frontiers` on ``window`` of full-size grids, in world coordinates.
 
     Returns ``[(cells_xy (K, 2), waypoint_xy (2,))]``. The window must contain every
-    explored cell plus a one-cell margin, so that no frontier is cut.
+    explored cell plus a one-cell margin, so that no frontier is cut. Each of the three grids
+    is either full-size or already cut to ``window`` (what the stack passes: no full-map
+    array is made per step).
     """
     sl = window.slices
-    found = find_frontiers(explored[sl], occupied[sl], navigable[sl], min_size)
+    shape = (window.r1 - window.r0, window.c1 - window.c0)
+
+    def cut(grid: np.ndarray) -> np.ndarray:
+        return grid if grid.shape == shape else grid[sl]
+
+    found = find_frontiers(cut(explored), cut(occupied), cut(navigable), min_size)
     off = np.array([window.r0, window.c0])
     return [(frame.to_world(cells + off), frame.to_world(wp + off)) for cells, wp in found]

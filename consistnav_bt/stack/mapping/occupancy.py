@@ -19,6 +19,19 @@ Each frame (``OccupancyMap.update``):
    **occupied** while ``E > 0``. Hits outweigh misses, so one frame can add an obstacle and
    several frames are needed to erase one (false obstacles from a bad frame fade).
 
+**At the grid's resolution, not the camera's.** The depth is sampled on a sparser pixel
+lattice chosen from the camera and the cell size (:func:`grid_strides`): columns as far
+apart as keeps neighbouring rays within one cell of each other at the far end of the depth
+range, rows as far apart as keeps their spacing within two cells there (rows only decide
+which pixels are obstacles; a column's ray is what draws the seen-free polygon). Obstacle
+hits are then binned per column on a half-cell depth grid, so each distinct (column, range)
+is projected once however many rows hit it. At 320x240 that is every column and one row in
+three; at 640x480 one column in three and one row in seven. The maps differ from the
+full-resolution ones in a thin rim of cells at obstacle boundaries and at the far edge of
+the range (``tests/test_mapping.py`` bounds it: at least 97% of the explored cells and 90%
+of the occupied cells of a walk agree). All per-frame work runs in buffers allocated once
+per camera, so a step allocates no array of the frame's size.
+
 Only the bounding box of the frame's footprint (at most ``2 * depth_max`` on a side) is
 touched, so the cost of a step does not grow with the map; :attr:`OccupancyMap.version`
 counts updates and :attr:`OccupancyMap.last_dirty` is the touched window, so the planner
@@ -35,7 +48,7 @@ import cv2
 import numpy as np
 
 from consistnav_bt.interfaces import CameraSpec
-from consistnav_bt.stack.perception.projection import pixel_rays, to_world, valid_depth
+from consistnav_bt.stack.perception.projection import pixel_rays, to_world
 
 
 @dataclass(frozen=True)
@@ -110,19 +123,22 @@ class OccupancyMap:
             clears floor noise and rugs; 1.7 m covers everything an agent of camera height
             0.88 m could hit, and ignores the tops of tall walls.
         hit, miss, e_min, e_max: evidence increments and clip bounds.
-        column_stride, row_stride: subsample the image (1 = every pixel).
+        column_stride, row_stride: the pixel lattice the depth is read on (1 = every
+            pixel); None (the default) chooses it from the camera with :func:`grid_strides`.
     """
 
     def __init__(self, resolution: float = 0.05, size_m: float = 40.0, band_min: float = 0.12,
                  band_max: float = 1.7, hit: int = 3, miss: int = 1, e_min: int = -4, e_max: int = 12,
-                 column_stride: int = 1, row_stride: int = 1):
+                 column_stride: int | None = None, row_stride: int | None = None):
         self.resolution = float(resolution)
         self.size_m = float(size_m)
         n = int(round(size_m / resolution))
         self.shape = (n, n)
         self.band = (float(band_min), float(band_max))
         self.hit, self.miss, self.e_min, self.e_max = int(hit), int(miss), int(e_min), int(e_max)
-        self.column_stride, self.row_stride = max(1, int(column_stride)), max(1, int(row_stride))
+        self.column_stride = None if column_stride is None else max(1, int(column_stride))
+        self.row_stride = None if row_stride is None else max(1, int(row_stride))
+        self._lattice: _Lattice | None = None
         self.evidence = np.zeros(self.shape, dtype=np.int16)
         self.explored = np.zeros(self.shape, dtype=bool)
         self.frame: GridFrame | None = None
@@ -150,36 +166,36 @@ class OccupancyMap:
         return (self.evidence[sl] > 0) | self.blocked[sl]
 
     # -- the update -----------------------------------------------------------------------
+    def lattice(self, camera: CameraSpec) -> "_Lattice":
+        """The pixel lattice and buffers for ``camera`` (made on first use, kept after)."""
+        lat = self._lattice
+        if lat is None or lat.camera != camera:
+            auto_c, auto_r = grid_strides(camera, self.resolution)
+            cs = self.column_stride or auto_c
+            rs = self.row_stride or auto_r
+            lat = self._lattice = _Lattice(camera, cs, rs, self.resolution)
+        return lat
+
     def update(self, depth: np.ndarray, pose: np.ndarray, camera: CameraSpec) -> Window | None:
         """Fold one depth frame taken at ``pose`` into the grids; the touched window or None."""
         frame = self.ensure_frame(pose)
-        rs, cs = self.row_stride, self.column_stride
-        d = np.asarray(depth, dtype=np.float32)[::rs, ::cs]
-        valid = valid_depth(d, camera)
+        lat = self.lattice(camera)
         self.version += 1
-        if not valid.any():
+        if not lat.load(depth):
             self.last_dirty = None
             self.last_seen = np.zeros((0, 2), dtype=np.int64)
             return None
-        su, sv = pixel_rays(camera)
-        su, sv = su[::cs], sv[::rs]
-        dz = np.where(valid, d, np.nan).astype(np.float64)
-        height = camera.height_m - sv[:, None] * dz
-        with np.errstate(invalid="ignore"):
-            in_band = valid & (height >= self.band[0]) & (height <= self.band[1])
-        # Per column: nearest obstacle along the axis, else the farthest valid pixel.
-        obstacle_along = np.where(in_band, dz, np.inf).min(axis=0)
-        farthest = np.where(valid, dz, -np.inf).max(axis=0)
-        free_along = np.where(np.isfinite(obstacle_along), obstacle_along, farthest)
-        free_along = np.where(np.isfinite(free_along), free_along, 0.0)
+        free_along, hit_along, hit_right = lat.rays(camera, self.band)
         # The seen-free polygon in world coordinates, as cells.
-        pts = to_world(free_along, su * free_along, pose)
+        pts = to_world(free_along, lat.su * free_along, pose)
         cam = np.asarray(pose[:2], dtype=np.float64)[None, :]
         poly_xy = np.concatenate([cam, pts, cam], axis=0)
         poly_rc = frame.to_cell(poly_xy)
-        hits_xy = to_world(dz[in_band], (su[None, :] * dz)[in_band], pose)
+        hits_xy = to_world(hit_along, hit_right, pose)
         hits_rc = frame.to_cell(hits_xy)
-        win = frame.window_of(np.concatenate([poly_xy, hits_xy], axis=0), pad_m=self.resolution)
+        both = poly_rc if len(hits_rc) == 0 else np.concatenate([poly_rc, hits_rc], axis=0)
+        win = Window(int(both[:, 0].min()), int(both[:, 0].max()) + 1,
+                     int(both[:, 1].min()), int(both[:, 1].max()) + 1).grow(1, self.shape)
         if win.empty:
             self.last_dirty = None
             return None
@@ -231,3 +247,81 @@ class OccupancyMap:
         occ = (self.evidence[r, c] > 0) | self.blocked[r, c]
         out[ok] = np.where(occ, 1, np.where(self.explored[r, c], 0, -1))
         return out
+
+
+def grid_strides(camera: CameraSpec, resolution: float) -> tuple[int, int]:
+    """``(column_stride, row_stride)`` that read ``camera``'s depth at the grid's resolution.
+
+    Neighbouring sampled columns stay within one cell of each other at ``depth_max``
+    (``stride * depth_max / fx <= resolution``) and sampled rows within two cells
+    (``stride * depth_max / fy <= 2 * resolution``). 320x240 at 0.05 m: ``(1, 3)``;
+    640x480: ``(3, 7)``.
+    """
+    far = float(camera.depth_max)
+    cs = max(1, int(math.floor(resolution * camera.fx / far)))
+    rs = max(1, int(math.floor(2.0 * resolution * camera.fy / far)))
+    return cs, rs
+
+
+class _Lattice:
+    """The sampled pixels of one camera and the buffers one frame's mapping works in."""
+
+    def __init__(self, camera: CameraSpec, column_stride: int, row_stride: int, resolution: float):
+        self.camera = camera
+        self.cs, self.rs = int(column_stride), int(row_stride)
+        su, sv = pixel_rays(camera)
+        self.su = su[::self.cs].astype(np.float64)
+        self.sv = sv[::self.rs].astype(np.float32)
+        shape = (len(self.sv), len(self.su))
+        self.depth = np.empty(shape, dtype=np.float32)
+        self.valid = np.empty(shape, dtype=bool)
+        self.tmp = np.empty(shape, dtype=bool)
+        self.work = np.empty(shape, dtype=np.float32)
+        self.bin = 0.5 * float(resolution)
+        self.nbins = int(math.ceil(camera.depth_max / self.bin)) + 2
+        self.bins = np.zeros((shape[1], self.nbins), dtype=bool)
+        self.binidx = np.empty(shape, dtype=np.int32)
+
+    def load(self, depth: np.ndarray) -> bool:
+        """Copy the sampled pixels of ``depth`` in; True if any is valid."""
+        cam = self.camera
+        np.copyto(self.depth, np.asarray(depth)[::self.rs, ::self.cs], casting="unsafe")
+        d, valid, tmp = self.depth, self.valid, self.tmp
+        with np.errstate(invalid="ignore"):
+            np.isfinite(d, out=valid)
+            np.greater_equal(d, cam.depth_min, out=tmp)
+            valid &= tmp
+            np.less_equal(d, cam.depth_max, out=tmp)
+            valid &= tmp
+        return bool(valid.any())
+
+    def rays(self, camera: CameraSpec, band: tuple[float, float]):
+        """Per sampled column the seen-free range, and the binned obstacle hits (along, right)."""
+        d, valid, tmp, work = self.depth, self.valid, self.tmp, self.work
+        # height = camera.height_m - sv * d, in the band, valid.
+        np.multiply(self.sv[:, None], d, out=work)
+        np.subtract(np.float32(camera.height_m), work, out=work)
+        with np.errstate(invalid="ignore"):
+            in_band = np.greater_equal(work, band[0], out=tmp)
+            in_band &= valid
+            in_band &= np.less_equal(work, band[1])
+        # Per column: nearest obstacle along the axis, else the farthest valid pixel.
+        work.fill(np.inf)
+        np.copyto(work, d, where=in_band)
+        obstacle_along = work.min(axis=0).astype(np.float64)
+        work.fill(-np.inf)
+        np.copyto(work, d, where=valid)
+        farthest = work.max(axis=0).astype(np.float64)
+        free_along = np.where(np.isfinite(obstacle_along), obstacle_along, farthest)
+        free_along = np.where(np.isfinite(free_along), free_along, 0.0)
+        # Obstacle hits binned on (column, half-cell of range): one point per bin.
+        rows, cols = np.nonzero(in_band)
+        if rows.size == 0:
+            return free_along, np.zeros(0), np.zeros(0)
+        zb = (d[rows, cols] / self.bin).astype(np.int32)
+        bins = self.bins
+        bins[cols, zb] = True
+        bc, bz = np.nonzero(bins)
+        bins[bc, bz] = False
+        along = (bz.astype(np.float64) + 0.5) * self.bin
+        return free_along, along, self.su[bc] * along

@@ -52,16 +52,18 @@ class ValueMap:
         rows, cols = np.nonzero(seen)
         if rows.size == 0:
             return None
-        centres = frame.to_world(np.stack([rows + win.r0, cols + win.c0], axis=1))
-        bearing = np.arctan2(centres[:, 1] - pose[1], centres[:, 0] - pose[0]) - pose[2]
-        bearing = (bearing + np.pi) % (2 * np.pi) - np.pi
-        c = np.cos(np.clip(np.abs(bearing) / self.half_fov, 0.0, 1.0) * (np.pi / 2)) ** 2
-        c = c.astype(np.float32)
+        # Bearing of each seen cell's centre from the optical axis (float32: a cell is 5 cm).
+        res = np.float32(frame.resolution)
         gr, gc = rows + win.r0, cols + win.c0
+        dx = (gc.astype(np.float32) + np.float32(0.5)) * res + np.float32(frame.origin[0] - pose[0])
+        dy = (gr.astype(np.float32) + np.float32(0.5)) * res + np.float32(frame.origin[1] - pose[1])
+        bearing = np.arctan2(dy, dx) - np.float32(pose[2])
+        bearing = (bearing + np.float32(np.pi)) % np.float32(2 * np.pi) - np.float32(np.pi)
+        c = np.cos(np.clip(np.abs(bearing) / np.float32(self.half_fov), 0.0, 1.0) * np.float32(np.pi / 2)) ** 2
         v_old, c_old = self.value[gr, gc], self.confidence[gr, gc]
         total = c_old + c
         with np.errstate(invalid="ignore", divide="ignore"):
-            v_new = np.where(total > 0, (c_old * v_old + c * score) / total, v_old)
+            v_new = np.where(total > 0, (c_old * v_old + c * np.float32(score)) / total, v_old)
             c_new = np.where(total > 0, (c_old ** 2 + c ** 2) / total, c_old)
         self.value[gr, gc] = v_new
         self.confidence[gr, gc] = c_new

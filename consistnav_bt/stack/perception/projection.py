@@ -109,26 +109,39 @@ def estimate_center(along: np.ndarray, right: np.ndarray,
 
 def project_mask(depth: np.ndarray, mask: np.ndarray, camera: CameraSpec, pose: np.ndarray,
                  min_points: int = 8, hidden_depth_cap: float = 0.9,
-                 max_points: int = 4000, floor_eps: float = 0.05) -> tuple[np.ndarray, float] | None:
+                 max_points: int = 1200, floor_eps: float = 0.05,
+                 box: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, float] | None:
     """World ``(x, y)`` of the object under ``mask`` and its horizontal range from the camera.
 
+    ``mask`` is either the frame's ``bool[H, W]`` or, with ``box = (x0, y0, x1, y1)``, the
+    box's own ``bool[y1 - y0, x1 - x0]``; with a box only the box's pixels are read, so a
+    detection costs what its box covers, not what the frame does.
     Only pixels with valid depth count; if fewer than ``min_points`` remain, None (the
-    detection cannot be placed). At most ``max_points`` pixels are used (evenly strided),
-    which keeps large masks at 640x480 cheap without changing the estimate noticeably.
+    detection cannot be placed). At most about ``max_points`` pixels are used (an even
+    lattice over the box), which keeps large masks at 640x480 cheap without changing the
+    estimate noticeably (``tests/test_perception.py`` bounds the change).
     Pixels farther than 0.75 m behind the median depth are dropped first (a box or a
     segmentation edge often catches the wall behind an object), and so are floor pixels.
     """
-    rows, cols = np.nonzero(mask & valid_depth(depth, camera))
+    local, r0, c0 = _box_view(depth.shape, mask, box)
+    if local is None:
+        return None
+    h, w = local.shape
+    step = max(1, int(math.ceil(math.sqrt(local.sum() / max_points)))) if local.size > max_points else 1
+    sub = local[::step, ::step] & valid_depth(depth[r0:r0 + h:step, c0:c0 + w:step], camera)
+    rows, cols = np.nonzero(sub)
+    if rows.size < min_points and step > 1:  # a thin object the lattice missed: read every pixel
+        step = 1
+        rows, cols = np.nonzero(local & valid_depth(depth[r0:r0 + h, c0:c0 + w], camera))
     if rows.size < min_points:
         return None
-    if rows.size > max_points:
-        step = int(math.ceil(rows.size / max_points))
-        rows, cols = rows[::step], cols[::step]
+    rows, cols = rows * step + r0, cols * step + c0
     along, right, height = camera_frame(depth, camera, rows, cols)
     keep = (along <= np.median(along) + 0.75) & (height > floor_eps)
     if keep.sum() < 3:
         return None
-    cap = min(hidden_depth_cap, background_gap(depth, mask, camera, float(along[keep].min()), floor_eps))
+    gap = background_gap(depth, local, camera, float(along[keep].min()), floor_eps, offset=(r0, c0))
+    cap = min(hidden_depth_cap, gap)
     center = estimate_center(along[keep], right[keep], cap)
     if center is None:
         return None
@@ -137,22 +150,49 @@ def project_mask(depth: np.ndarray, mask: np.ndarray, camera: CameraSpec, pose: 
     return xy, float(math.hypot(a, r))
 
 
+def _box_view(shape: tuple[int, int], mask: np.ndarray, box) -> tuple[np.ndarray | None, int, int]:
+    """The mask as ``(local mask, row offset, col offset)`` over its box (None if empty)."""
+    h, w = shape
+    if box is not None:
+        x0, y0, x1, y1 = (int(v) for v in box)
+        x0, y0, x1, y1 = max(0, x0), max(0, y0), min(w, x1), min(h, y1)
+        if x1 <= x0 or y1 <= y0:
+            return None, 0, 0
+        if mask.shape == (h, w):
+            return mask[y0:y1, x0:x1], y0, x0
+        if mask.shape == (int(box[3]) - int(box[1]), int(box[2]) - int(box[0])):
+            return mask[y0 - int(box[1]):y1 - int(box[1]), x0 - int(box[0]):x1 - int(box[0])], y0, x0
+        return None, 0, 0
+    if mask.shape != (h, w):
+        return None, 0, 0
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        return None, 0, 0
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    return mask[r0:r1, c0:c1], int(r0), int(c0)
+
+
 def background_gap(depth: np.ndarray, mask: np.ndarray, camera: CameraSpec, near: float,
-                   floor_eps: float = 0.05, ring_px: int = 4) -> float:
+                   floor_eps: float = 0.05, ring_px: int = 4,
+                   offset: tuple[int, int] = (0, 0)) -> float:
     """How far behind the object's near surface ``near`` the surface around its mask lies.
 
     The median along-axis depth of a ``ring_px`` ring of valid, non-floor pixels around
     the mask, minus ``near`` (inf if the ring has fewer than 10 such pixels). An object
     cannot extend behind the surface right behind it: a picture on a wall has a gap of a
     few centimetres, a TV against a wall its own depth, a chair in the open several metres.
+    ``mask`` may be a crop of the frame whose top-left pixel is ``offset`` (row, col).
     """
-    rows, cols = np.nonzero(mask)
-    if rows.size == 0:
+    if not mask.any():
         return math.inf
-    h, w = mask.shape
-    r0, r1 = max(0, rows.min() - ring_px), min(h, rows.max() + ring_px + 1)
-    c0, c1 = max(0, cols.min() - ring_px), min(w, cols.max() + ring_px + 1)
-    crop = mask[r0:r1, c0:c1].astype(np.uint8)
+    h, w = depth.shape
+    mh, mw = mask.shape
+    oy, ox = offset
+    r0, r1 = max(0, oy - ring_px), min(h, oy + mh + ring_px)
+    c0, c1 = max(0, ox - ring_px), min(w, ox + mw + ring_px)
+    crop = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    crop[oy - r0:oy - r0 + mh, ox - c0:ox - c0 + mw] = mask
     kernel = np.ones((2 * ring_px + 1, 2 * ring_px + 1), np.uint8)
     ring = cv2.dilate(crop, kernel).astype(bool) & ~crop.astype(bool)
     ring &= valid_depth(depth[r0:r1, c0:c1], camera)

@@ -48,7 +48,7 @@ class InstanceView:
 
 def instance_views(seg: np.ndarray, depth: np.ndarray, camera: CameraSpec,
                    instances: Mapping[int, str], occluder_margin: float = 0.15,
-                   floor_eps: float = 0.05) -> list[InstanceView]:
+                   floor_eps: float = 0.05, labels: np.ndarray | None = None) -> list[InstanceView]:
     """Measure every instance of ``instances`` visible in ``seg``, in instance-id order.
 
     ``distance`` is the median valid depth of the instance's pixels (NaN if none);
@@ -56,12 +56,15 @@ def instance_views(seg: np.ndarray, depth: np.ndarray, camera: CameraSpec,
     of its size, that are nearer than the instance's own near surface minus
     ``occluder_margin`` and are not floor (things in front of it), relative to those pixels
     plus the instance's own; ``truncated`` means the box touches
-    the image border.
+    the image border. ``labels`` is an optional ``int32[H, W]`` buffer to work in (the
+    detector keeps one, so a frame allocates nothing of the frame's size).
     """
     h, w = seg.shape
-    labels = np.where(seg >= 0, seg.astype(np.int64) + 1, 0)
+    if labels is None or labels.shape != seg.shape:
+        labels = np.empty(seg.shape, dtype=np.int32)
+    np.add(seg, 1, out=labels, casting="unsafe")      # background (-1) becomes 0
+    np.maximum(labels, 0, out=labels)
     slices = ndimage.find_objects(labels)
-    valid = valid_depth(depth, camera)
     _, sv = pixel_rays(camera)
     out: list[InstanceView] = []
     for index, sl in enumerate(slices):
@@ -72,12 +75,13 @@ def instance_views(seg: np.ndarray, depth: np.ndarray, camera: CameraSpec,
         area = int(mine.sum())
         if area == 0:
             continue
-        own = depth[sl][mine & valid[sl]]
+        own = depth[sl][mine & valid_depth(depth[sl], camera)]
         box = (sl[1].start, sl[0].start, sl[1].stop, sl[0].stop)
         occluders = 0
         if own.size:
-            distance = float(np.median(own))
-            near = float(np.percentile(own, 5)) - occluder_margin
+            p5, p50 = np.quantile(own, (0.05, 0.5))  # one partition for both (= percentile, median)
+            distance = float(p50)
+            near = float(p5) - occluder_margin
             # The box grown by a quarter of its size: an occluder usually sits beside the
             # visible part, hiding the rest. Floor pixels (in front of every object) do not count.
             gr, gc = max(2, (box[3] - box[1]) // 4), max(2, (box[2] - box[0]) // 4)
@@ -86,7 +90,7 @@ def instance_views(seg: np.ndarray, depth: np.ndarray, camera: CameraSpec,
             d = depth[r0:r1, c0:c1]
             with np.errstate(invalid="ignore"):
                 height = camera.height_m - sv[r0:r1, None] * d
-                nearer = valid[r0:r1, c0:c1] & (d < near) & (height > floor_eps) & (seg[r0:r1, c0:c1] != iid)
+                nearer = valid_depth(d, camera) & (d < near) & (height > floor_eps) & (seg[r0:r1, c0:c1] != iid)
             occluders = int(nearer.sum())
         else:
             distance = float("nan")
@@ -112,12 +116,15 @@ class SimulatedDetector:
         self.rng = np.random.default_rng(seed)
         self.last_frame_itm: float = self.noise.frame_itm_background
         self.last_views: list[InstanceView] = []
+        self._labels: np.ndarray | None = None
 
     def detect(self, obs: Observation, camera: CameraSpec, target: str) -> list[Detection]:
         """Noisy detections of the instances visible in ``obs`` (and maybe one false positive)."""
         nm = self.noise
         seg, depth = np.asarray(obs.seg), np.asarray(obs.depth)
-        views = instance_views(seg, depth, camera, self.instances)
+        if self._labels is None or self._labels.shape != seg.shape:
+            self._labels = np.empty(seg.shape, dtype=np.int32)
+        views = instance_views(seg, depth, camera, self.instances, labels=self._labels)
         self.last_views = views
         k = len(views)
         u = self.rng.random((k, 2))           # detect?, which label?
@@ -141,8 +148,7 @@ class SimulatedDetector:
                 score *= nm.confusion_score
             score = float(np.clip(score + nm.score_noise * z[i, 0], 0.01, 1.0))
             x0, y0, x1, y1 = v.box
-            mask = np.zeros(seg.shape, dtype=bool)
-            mask[y0:y1, x0:x1] = seg[y0:y1, x0:x1] == v.instance_id
+            mask = seg[y0:y1, x0:x1] == v.instance_id  # box-local (Detection.mask)
             detections.append(Detection(category=label, score=score, box=v.box,
                                         itm=float(np.clip(itm, 0.0, 1.0)), mask=mask,
                                         instance_id=v.instance_id))
@@ -158,15 +164,13 @@ class SimulatedDetector:
         """A hallucinated ``target`` on a patch of valid depth (instance id -1)."""
         nm = self.noise
         h, w = depth.shape
-        valid = valid_depth(depth, camera)
-        if not valid.any():
+        if not valid_depth(depth, camera).any():  # only on the rare frames with a false positive
             return None
         bw, bh = max(4, int(0.12 * w)), max(4, int(0.15 * h))
         x0 = int(u[0] * (w - bw))
         y0 = int(u[1] * (h - bh))
         box = (x0, y0, x0 + bw, y0 + bh)
-        mask = np.zeros((h, w), dtype=bool)
-        mask[y0:y0 + bh, x0:x0 + bw] = valid[y0:y0 + bh, x0:x0 + bw]
+        mask = valid_depth(depth[y0:y0 + bh, x0:x0 + bw], camera)  # box-local (Detection.mask)
         if not mask.any():
             return None
         score = nm.fp_score_min + (nm.fp_score_max - nm.fp_score_min) * float(u[2])

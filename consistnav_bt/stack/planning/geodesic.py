@@ -191,6 +191,17 @@ class GeodesicPlanner:
         t = np.linspace(0.0, 1.0, n)[:, None]
         return bool(self.is_free_xy(a + t * (b - a)).all())
 
+    def segments_free(self, a: np.ndarray, bs: np.ndarray) -> np.ndarray:
+        """:meth:`segment_free` from ``a`` to each of ``bs (K, 2)`` at once (same samples)."""
+        a, bs = np.asarray(a, float), np.atleast_2d(np.asarray(bs, float))
+        n = np.maximum(2, np.ceil(np.linalg.norm(bs - a, axis=1) / (self.resolution * 0.5)).astype(int) + 1)
+        m = int(n.max())
+        t = np.arange(m)[None, :] / np.maximum(n - 1, 1)[:, None]           # (K, m), >1 past each end
+        t = np.minimum(t, 1.0)
+        pts = a + t[..., None] * (bs - a)[:, None, :]
+        free = self.is_free_xy(pts.reshape(-1, 2)).reshape(len(bs), m)
+        return free.all(axis=1)
+
     def snap(self, xy: np.ndarray) -> tuple[np.ndarray, tuple[int, int]] | None:
         """The nearest free planning cell to ``xy`` within ``snap_radius_m``: (world xy, cell)."""
         self.sync()
@@ -239,7 +250,7 @@ class GeodesicPlanner:
         lr, lc = src_rc[0] - win.r0, src_rc[1] - win.c0
         phi[lr, lc] = -1.0
         try:
-            d = skfmm.distance(np.ma.MaskedArray(phi, blocked), dx=self.resolution)
+            d = skfmm.distance(np.ma.MaskedArray(phi, blocked), dx=self.resolution, order=1)
             dist = np.ma.filled(d, np.inf).astype(np.float64) + 0.5 * self.resolution
         except ValueError:  # no zero contour: the source is walled in on its cell
             dist = np.full(blocked.shape, np.inf)
@@ -257,9 +268,10 @@ class GeodesicPlanner:
         d = field.at_cells(rc)
         eu = np.linalg.norm(goals - field.source, axis=1)
         out = np.maximum(d, eu)
-        for i in np.flatnonzero(np.isfinite(d) & (eu < 3.0)):
-            if self.segment_free(field.source, goals[i]):
-                out[i] = eu[i]
+        near = np.flatnonzero(np.isfinite(d) & (eu < 3.0))
+        if near.size:
+            free = self.segments_free(field.source, goals[near])
+            out[near[free]] = eu[near[free]]
         return out
 
     # -- paths ----------------------------------------------------------------------------

@@ -112,9 +112,8 @@ class LearnedDetector:
                 if score < self.min_score:
                     continue
                 box = (x * s, y * s, min(w, (x + bw) * s), min(h, (y + bh) * s))
-                mask = np.zeros((h, w), dtype=bool)
                 up = np.repeat(np.repeat(cells, s, axis=0), s, axis=1)
-                mask[box[1]:box[3], box[0]:box[2]] = up[:box[3] - box[1], :box[2] - box[0]]
+                mask = up[:box[3] - box[1], :box[2] - box[0]]  # box-local (Detection.mask)
                 out.append((CLASSES[c], score, box, mask))
         return out
 
