@@ -182,3 +182,45 @@ def test_a_suite_that_is_a_device_is_refused():
         load_suite("/dev/zero")
     assert str(info.value) == ("/dev/zero: error[bad-suite]: /dev/zero is a character device, not a "
                                "suite file; only regular files are read")
+
+
+# -- the shipped suites: val for development, test and large sealed ----------------------------
+
+def _generator_seeds() -> dict[str, set[int]]:
+    from consistnav_bt import paths
+
+    out = {}
+    for f in sorted((paths.builtin("scenes") / "suites").glob("*.yaml")):
+        s = load_suite(f)
+        if "generator" in s.scenes:
+            out[s.name] = set(s.scenes["seeds"])
+    return out
+
+
+def test_test_and_large_are_sealed_sized_and_on_seeds_no_other_suite_uses():
+    test, large = load_suite("test"), load_suite("large")
+    assert test.episode_count >= 300 and large.episode_count >= 100
+    for s in (test, large):
+        head = s.path.read_text().split("\nversion:")[0]   # the comment at the top
+        assert "SEALED" in head and "ONCE" in head and "ONE commit" in head, s.path
+        assert f"ablate --suite {s.name}" in head and "--resume" in head and "never" in head.lower()
+    seeds = _generator_seeds()
+    assert {"smoke", "val", "default", "train", "test", "large"} <= set(seeds)
+    names = sorted(seeds)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert not seeds[a] & seeds[b], f"suites {a} and {b} share seeds {sorted(seeds[a] & seeds[b])}"
+
+
+def test_large_generates_seven_room_apartments_11_to_14_m_a_side():
+    from consistnav_bt.sim.catalog import scenes_from_suite
+
+    large = load_suite("large")
+    specs = scenes_from_suite(large.scenes, large.base_dir, str(large.path))
+    assert len(specs) == large.scene_count == 34
+    for spec, _ in specs:
+        rects = [r.rect for r in spec.rooms]
+        width = max(r[2] for r in rects) - min(r[0] for r in rects)
+        depth = max(r[3] for r in rects) - min(r[1] for r in rects)
+        assert len(spec.rooms) >= 7, spec.name
+        assert 11.0 <= width <= 14.0 and 11.0 <= depth <= 14.0, (spec.name, width, depth)

@@ -58,7 +58,7 @@ def _seconds(text: str) -> float:
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--suite", required=True, metavar="S",
-                   help="suite file, or a name in scenes/suites/ (smoke, val, default)")
+                   help="suite file, or a name in scenes/suites/ (smoke, val, default, test, large)")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder")
     p.add_argument("--episodes", type=_positive, metavar="N",
                    help="run only the first N episodes of the suite (scene-interleaved)")
