@@ -34,11 +34,18 @@ def ablation_runs(tmp_path):
     return runs
 
 
-def test_table2_layout(ablation_runs, tmp_path):
+def table_rows(md: str, header: str) -> list[str]:
+    """The body rows of the Markdown table whose header line starts with ``header``."""
+    lines = md.splitlines()
+    start = next(i for i, l in enumerate(lines) if l.startswith(header)) + 2
+    end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
+    return lines[start:end]
+
+
+def test_table2_layout_commit_and_paired_steps(ablation_runs, tmp_path):
     result = report.write_ablation(ablation_runs, "synth", tmp_path)
     md = (tmp_path / "table2.md").read_text()
-    assert "| Variant | PCM | FSEC | SAAC | SR | SPL |" in md
-    rows = [l for l in md.splitlines() if l.startswith("| ") and "Variant" not in l]
+    rows = table_rows(md, "| Variant | PCM | FSEC | SAAC | SR | SPL |")
     assert [r.split("|")[1].strip() for r in rows] == [v.label for v in report.ABLATION]
     assert rows[0].count("✗") == 3 and rows[3].count("✓") == 3
     data = json.loads((tmp_path / "table2.json").read_text())
@@ -48,6 +55,19 @@ def test_table2_layout(ablation_runs, tmp_path):
     png = (tmp_path / "failure_causes.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert result["rows"][0]["failure_causes"] == ablation_runs["non_executive"].summary["failure_causes"]
+    # stamped with the one commit its runs were made at, in the Markdown and the JSON
+    stamp = ablation_runs["pcm"].run["commit"]
+    assert f"Every run made at commit `{stamp}`." in md and data["commit"] == stamp == result["commit"]
+    # each step against the one before, and the full tree against the baseline
+    assert [(p["a"], p["b"]) for p in data["paired"]] == [
+        ("non_executive", "pcm"), ("pcm", "pcm_fsec"), ("pcm_fsec", "consistnav"),
+        ("non_executive", "consistnav")]
+    paired = table_rows(md, report.PAIRED_HEADER)
+    assert len(paired) == 4 and paired[3].startswith("| Non-executive baseline vs + Stability")
+    for line, p in zip(paired, data["paired"]):
+        cell = f"| {report.diff_cell(p['sr_diff'], p['sr_ci'])} | {p['p']:.3f} | " \
+               f"{report.diff_cell(p['spl_diff'], p['spl_ci'])} |"
+        assert cell in line, (cell, line)
 
 
 def test_compare_runs_with_sr_per_category(ablation_runs, tmp_path):
@@ -61,12 +81,89 @@ def test_compare_runs_with_sr_per_category(ablation_runs, tmp_path):
     cats = data["runs"][0]["per_category"]
     assert sum(c["episodes"] for c in cats.values()) == 12
     assert out["dir"] == tmp_path / "rep"
-    assert "## How the failures ended" in md and "## Paired against non_executive" in md
+    assert "## How the failures ended" in md and "## Paired comparisons" in md
     mix = data["runs"][0]["stop_mix"]
     assert mix["failures"] == sum(mix["kinds"].values())
     (pair,) = data["paired"]
     assert pair["a"] == "non_executive" and pair["b"] == "consistnav"
     assert pair["both"] + pair["only_a"] + pair["only_b"] + pair["neither"] == pair["episodes"]
+
+
+def test_report_prints_every_pair_with_its_intervals_beside_mcnemar(ablation_runs, tmp_path, capsys):
+    from consistnav_bt import cli
+    from consistnav_bt.trials import analysis
+
+    keys = ["non_executive", "pcm", "consistnav"]
+    dirs = [str(ablation_runs[k].path) for k in keys]
+    assert cli.main(["report", *dirs, "-o", str(tmp_path / "rep")]) == 0
+    printed = capsys.readouterr().out
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert printed == md
+    data = json.loads((tmp_path / "rep" / "report.json").read_text())
+    assert [(p["a"], p["b"]) for p in data["paired"]] == [
+        ("non_executive", "pcm"), ("non_executive", "consistnav"), ("pcm", "consistnav")]
+    rows = table_rows(md, report.PAIRED_HEADER)
+    assert len(rows) == 3 and report.INTERVAL_NOTE in md
+    for (a, b), p, line in zip([(0, 1), (0, 2), (1, 2)], data["paired"], rows):
+        again = analysis.paired(ablation_runs[keys[a]].records, ablation_runs[keys[b]].records)
+        assert p["sr_ci"] == list(again["sr_ci"]) and p["spl_ci"] == list(again["spl_ci"])
+        assert p["sr_ci"][0] <= p["sr_diff"] <= p["sr_ci"][1]
+        assert p["spl_ci"][0] <= p["spl_diff"] <= p["spl_ci"][1]
+        assert f"| {report.diff_cell(p['sr_diff'], p['sr_ci'])} | {p['p']:.3f} | " \
+               f"{report.diff_cell(p['spl_diff'], p['spl_ci'])} |" in line
+
+
+def test_diff_cells_are_signed_points_with_the_interval():
+    assert report.diff_cell(0.08, (-0.02, 0.18)) == "+8.0 [-2.0, +18.0]"
+    assert report.diff_cell(0.0, (0.0, 0.0)) == "0.0 [0.0, 0.0]"
+    assert report.diff_cell(-0.0312, (-0.1, 0.04)) == "-3.1 [-10.0, +4.0]"
+    assert report.diff_cell(None, None) == "-"
+
+
+def _restamp(run_dir, commit, resumed_at=None):
+    path = run_dir / "run.json"
+    run = json.loads(path.read_text())
+    run["commit"] = commit
+    if resumed_at:
+        run["resumes"] = [{"at": "x", "commit": resumed_at}]
+    path.write_text(json.dumps(run))
+
+
+def test_report_refuses_runs_of_different_commits_in_one_line(ablation_runs, tmp_path, capsys):
+    from consistnav_bt import cli
+
+    a, b = ablation_runs["non_executive"].path, ablation_runs["consistnav"].path
+    _restamp(a, "a" * 40)
+    _restamp(b, "b" * 40 + "+dirty")
+    assert cli.main(["report", str(a), str(b), "-o", str(tmp_path / "rep")]) == 1
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == (f"{b / 'run.json'}: error[mixed-commits]: runs {a} (commit aaaaaaaaaaaa) and "
+                    f"{b} (commit bbbbbbbbbbbb+dirty) were made at different commits; make both "
+                    f"at one commit (git checkout aaaaaaaaaaaa, then run {b}'s tree again into a "
+                    f"new --out), or pass --allow-mixed-commits to compare them anyway")
+    assert not (tmp_path / "rep").exists()
+    # on request it compares them, and says so with each run's commit
+    assert cli.main(["report", str(a), str(b), "-o", str(tmp_path / "rep"),
+                     "--allow-mixed-commits"]) == 0
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert "**Runs made at different commits**" in md and f"`{'b' * 40}+dirty`" in md
+    data = json.loads((tmp_path / "rep" / "report.json").read_text())
+    assert [r["commit"] for r in data["runs"]] == ["a" * 40, "b" * 40 + "+dirty"]
+
+
+def test_a_run_resumed_at_another_commit_is_mixed_too(ablation_runs, tmp_path):
+    a, b = ablation_runs["non_executive"].path, ablation_runs["consistnav"].path
+    _restamp(a, "c" * 40)
+    _restamp(b, "c" * 40, resumed_at="d" * 40)
+    with pytest.raises(InputError) as info:
+        report.write_report([a, b], tmp_path / "rep")
+    assert info.value.code == "mixed-commits" and info.value.file == str(b / "run.json")
+    assert f"run {b} was made at two commits (cccccccccccc, then resumed at dddddddddddd)" \
+        in str(info.value)
+    runs = {k: report.load(r.path, r.label) for k, r in ablation_runs.items()}
+    with pytest.raises(InputError, match=r"error\[mixed-commits\].*ablation table needs every "
+                                         r"run at one commit"):
+        report.write_ablation(runs, "synth", tmp_path / "abl")
 
 
 def make_trace(out_dir, episode_id="ep-e00", steps=30):

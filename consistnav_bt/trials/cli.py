@@ -5,6 +5,7 @@
     consistnav-bt trial --tree trees/consistnav.yaml --suite smoke --out runs/smoke
     consistnav-bt trial --tree consistnav.yaml --suite val --out runs/val --workers 2 --resume
     consistnav-bt ablate --suite val --out runs/ablation --workers 2
+    consistnav-bt ablate --suite test --out runs/test --workers 2 --resume
     consistnav-bt report runs/ablation/non_executive runs/ablation/consistnav -o runs/report
     consistnav-bt render runs/smoke apartment-0001-e00 -o ep.gif
 
@@ -20,12 +21,10 @@ from pathlib import Path
 
 from consistnav_bt import paths
 from consistnav_bt.errors import InputError
-from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import live
 from consistnav_bt.trials import report as reporting
 from consistnav_bt.trials import run_trial
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
-from consistnav_bt.trials.lock import FolderLock
 from consistnav_bt.trials.runner import SNAPSHOT_MODES
 
 
@@ -101,10 +100,12 @@ def register(subparsers) -> None:
     p.set_defaults(func=cmd_trial)
 
     p = subparsers.add_parser(
-        "ablate", help="run the four ablation trees on the same episodes; Table 2 and the chart",
-        description="Run non_executive, pcm, pcm_fsec and consistnav on the same episodes, "
-                    "each into DIR/<variant>/, and write DIR/table2.md, DIR/table2.json and "
-                    "DIR/failure_causes.png.")
+        "ablate", help="run the four ablation trees and the peers on the same episodes, at "
+                       "one commit; Table 2 and the chart",
+        description="Run non_executive, pcm, pcm_fsec, consistnav and every tree in "
+                    "trees/peers/ on the same episodes, each into DIR/<variant>/, at one "
+                    "commit, and write DIR/table2.md (stamped with the commit, with paired "
+                    "95% intervals), DIR/table2.json and DIR/failure_causes.png.")
     _add_run_options(p)
     p.set_defaults(func=cmd_ablate)
 
@@ -114,6 +115,9 @@ def register(subparsers) -> None:
                     "failure_causes.png into -o (default: the first folder).")
     p.add_argument("dirs", nargs="+", metavar="DIR")
     p.add_argument("-o", "--out", metavar="OUT", help="folder for the report files")
+    p.add_argument("--allow-mixed-commits", action="store_true",
+                   help="compare runs made at different commits (refused by default with "
+                        "error[mixed-commits]); the report names each run's commit")
     p.set_defaults(func=cmd_report)
 
     p = subparsers.add_parser(
@@ -135,13 +139,6 @@ def _tree_path(name: str) -> Path:
         raise InputError(f"tree '{name}' not found (give a path, or a file under trees/)",
                          name, code="bad-tree")
     return p
-
-
-def _check_tree(path: Path, overrides: dict) -> None:
-    """Compile once in this process, so a bad tree fails before any worker starts."""
-    from consistnav_bt.tree import compile_file
-
-    compile_file(path, overrides=overrides)
 
 
 def _print_summary(summary: dict, out: Path) -> None:
@@ -184,27 +181,18 @@ def cmd_trial(args) -> int:
 
 
 def cmd_ablate(args) -> int:
+    from consistnav_bt.trials.ablate import ablation_variants, run_ablation, tree_file
+
+    variants = ablation_variants()
     out = Path(args.out)
-    trees = [(v, _tree_path(v.tree)) for v in reporting.ABLATION]
-    for _, tree in trees:  # every tree must compile before the first episode runs
-        _check_tree(tree, dict(args.overrides))
-    resume = args.resume or args.force_resume
-    if out.is_dir() and any(p.name != ".lock" for p in out.iterdir()) and not resume:
-        raise InputError(f"output folder {out} already holds results; use --resume to "
-                         f"continue that ablation, or another --out", str(out), code="out-exists")
-    check_output_dir(out, "--out")
     title = f"consistnav-bt live: ablation on {args.suite}"
-    with live.watching(args, trees[0][1], title) as feed, FolderLock(out):
-        runs = {}
-        for variant, tree in trees:
-            sub = out / variant.key
-            started = (sub / "run.json").is_file()
-            run_args = argparse.Namespace(**{**vars(args), "resume": args.resume and started,
-                                             "force_resume": args.force_resume and started})
-            _run(run_args, tree, sub, label=variant.key, feed=feed)
-            runs[variant.key] = reporting.load(sub, variant.label)
-        suite = next(iter(runs.values())).summary["suite"]
-        result = reporting.write_ablation(runs, suite, out)
+    with live.watching(args, tree_file(variants[0]), title) as feed:
+        result = run_ablation(args.suite, out, variants=variants, resume=args.resume,
+                              force_resume=args.force_resume, overrides=dict(args.overrides),
+                              feed=feed, seed=args.seed, episodes=args.episodes,
+                              workers=args.workers, backend=args.backend, address=args.address,
+                              episode_timeout=args.episode_timeout, snapshots=args.snapshots,
+                              progress=not args.no_progress, options=_frames_options(args))
     print(result["markdown"], end="")
     print(f"wrote {out / 'table2.md'}, {out / 'table2.json'} and {out / 'failure_causes.png'}",
           file=sys.stderr)
@@ -213,7 +201,7 @@ def cmd_ablate(args) -> int:
 
 def cmd_report(args) -> int:
     out = Path(args.out) if args.out else Path(args.dirs[0])
-    result = reporting.write_report(args.dirs, out)
+    result = reporting.write_report(args.dirs, out, allow_mixed_commits=args.allow_mixed_commits)
     print(result["markdown"], end="")
     print(f"wrote {out / 'report.md'}, {out / 'report.json'} and {out / 'failure_causes.png'}",
           file=sys.stderr)

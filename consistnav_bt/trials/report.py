@@ -21,9 +21,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Sequence
 
 from consistnav_bt.outputs import check_output_dir
 from consistnav_bt.trials import analysis
+from consistnav_bt.trials import commit as commits
 from consistnav_bt.trials.causes import CAUSES, LABELS
 from consistnav_bt.trials.metrics import per_category, summarize
 from consistnav_bt.trials.record import EPISODE_TIMEOUT, error_kind
@@ -32,14 +34,19 @@ from consistnav_bt.trials.store import load_run, write_json_atomic
 
 @dataclass(frozen=True)
 class Variant:
-    """A row of Table 2: the tree file and which executive components it has."""
+    """A row of Table 2: the tree file and which executive components it has (``None`` for
+    a peer, a tree built without the paper's components: its marks read ``-``)."""
 
     key: str
     label: str
     tree: str
-    pcm: bool
-    fsec: bool
-    saac: bool
+    pcm: bool | None
+    fsec: bool | None
+    saac: bool | None
+
+    @property
+    def is_peer(self) -> bool:
+        return self.pcm is None
 
 
 #: The paper's Table 2, in its order; ``tree`` is resolved under ``trees/``.
@@ -95,14 +102,15 @@ def pct(x: float | None) -> str:
     return "-" if x is None else f"{100.0 * x:.2f}"
 
 
-def _mark(flag: bool) -> str:
-    return "✓" if flag else "✗"
+def _mark(flag: bool | None) -> str:
+    return "-" if flag is None else "✓" if flag else "✗"
 
 
-def ablation_rows(runs: dict[str, Run]) -> list[dict]:
-    """Table 2 as data: one dict per variant present in ``runs`` (keyed by variant key)."""
+def ablation_rows(runs: dict[str, Run], variants: Sequence[Variant] = ABLATION) -> list[dict]:
+    """Table 2 as data: one dict per variant of ``variants`` present in ``runs`` (keyed by
+    variant key), in that order."""
     rows = []
-    for v in ABLATION:
+    for v in variants:
         if v.key not in runs:
             continue
         s = runs[v.key].summary
@@ -114,13 +122,17 @@ def ablation_rows(runs: dict[str, Run]) -> list[dict]:
     return rows
 
 
-def ablation_markdown(rows: list[dict], suite: str) -> str:
-    """Table 2's layout in Markdown: Variant, PCM, FSEC, SAAC, SR, SPL (percent)."""
+def ablation_markdown(rows: list[dict], suite: str, commit: str | None = None,
+                      pairs: list[tuple[str, str, dict]] | None = None) -> str:
+    """Table 2's layout in Markdown: Variant, PCM, FSEC, SAAC, SR, SPL (percent); the
+    commit every run was made at, and the paired comparisons (:func:`ablation_pairs`)."""
     best_sr = max((r["sr"] for r in rows if r["sr"] is not None), default=None)
     best_spl = max((r["spl"] for r in rows if r["spl"] is not None), default=None)
     lines = [f"Executive ablation on `{suite}` under the same stack "
-             f"({rows[0]['episodes'] if rows else 0} episodes per variant).", "",
-             "| Variant | PCM | FSEC | SAAC | SR | SPL |", "|---|:-:|:-:|:-:|--:|--:|"]
+             f"({rows[0]['episodes'] if rows else 0} episodes per variant)."]
+    if commit is not None:
+        lines += ["", f"Every run made at commit `{commit}`."]
+    lines += ["", "| Variant | PCM | FSEC | SAAC | SR | SPL |", "|---|:-:|:-:|:-:|--:|--:|"]
     for r in rows:
         sr, spl = pct(r["sr"]), pct(r["spl"])
         if r["sr"] is not None and r["sr"] == best_sr:
@@ -135,7 +147,26 @@ def ablation_markdown(rows: list[dict], suite: str) -> str:
         lines += ["", f"{errors} episode(s) ended in an error"
                       f"{f' ({timeouts} ran past --episode-timeout)' if timeouts else ''} "
                       f"and are left out of SR and SPL."]
+    if pairs:
+        lines += ["", "Paired on the same episodes (each step, the full tree against the "
+                      "baseline, each peer against both):", ""]
+        lines += paired_rows(pairs) + ["", INTERVAL_NOTE]
     return "\n".join(lines) + "\n"
+
+
+def ablation_pairs(keys: Sequence[str], variants: Sequence[Variant] = ABLATION) -> list[tuple[str, str]]:
+    """The ``(A, B)`` variant keys Table 2 pairs, of those in ``keys``: each ablation step
+    against the one before, the full tree against the baseline, and each peer against the
+    baseline and the full tree."""
+    steps = [v.key for v in ABLATION if v.key in keys]
+    out = list(zip(steps, steps[1:]))
+    base, full = ABLATION[0].key, ABLATION[-1].key
+    if base in keys and full in keys and (base, full) not in out:
+        out.append((base, full))
+    for v in variants:
+        if v.is_peer and v.key in keys:
+            out += [(a, b) for a, b in ((base, v.key), (v.key, full)) if a in keys and b in keys]
+    return out
 
 
 def comparison_markdown(runs: list[Run]) -> str:
@@ -208,8 +239,61 @@ def _num(x: float | None, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
 
-def analysis_markdown(runs: list[Run]) -> str:
-    """Where each run's failures stopped, then every later run paired against the first."""
+def points(x: float) -> str:
+    """A difference of fractions in signed percentage points, one decimal (``+6.0``)."""
+    v = round(100.0 * x, 1) + 0.0
+    return f"{v:+.1f}" if v else "0.0"
+
+
+def diff_cell(diff: float | None, ci: tuple[float, float] | None) -> str:
+    """A difference and its 95% interval in points: ``+6.0 [-2.0, +14.0]`` (``-`` for None)."""
+    if diff is None:
+        return "-"
+    return points(diff) if ci is None else f"{points(diff)} [{points(ci[0])}, {points(ci[1])}]"
+
+
+def run_pairs(runs: list[Run]) -> list[tuple[Run, Run, dict]]:
+    """``(A, B, analysis.paired(A, B))`` for every pair of runs, A given before B, that share
+    at least one finished episode (runs of different suites share none and are left out)."""
+    out = []
+    for i, ra in enumerate(runs):
+        for rb in runs[i + 1:]:
+            p = analysis.paired(ra.records, rb.records)
+            if p["episodes"]:
+                out.append((ra, rb, p))
+    return out
+
+
+#: The paired table's header: the differences with their intervals beside McNemar's p.
+PAIRED_HEADER = ("| A vs B | Episodes | Both succeed | Only A | Only B | SR B - A, points [95% CI] | "
+                 "Exact McNemar p | SPL B - A, points [95% CI] | "
+                 "Median steps, both succeed (A / B) | Mean SPL, both succeed (A / B) | "
+                 "Wrong stops (A / B) | No stop (A / B) |")
+
+
+def paired_rows(pairs: list[tuple[str, str, dict]]) -> list[str]:
+    """The paired table (:data:`PAIRED_HEADER`) for ``(label A, label B, paired)`` triples."""
+    lines = [PAIRED_HEADER, "|" + "---|" * 12]
+    for la, lb, p in pairs:
+        lines.append(
+            f"| {la} vs {lb} | {p['episodes']} | {p['both']} | {p['only_a']} | {p['only_b']} | "
+            f"{diff_cell(p['sr_diff'], p['sr_ci'])} | {p['p']:.3f} | "
+            f"{diff_cell(p['spl_diff'], p['spl_ci'])} | {_num(p['median_steps'][0], 'g')} / "
+            f"{_num(p['median_steps'][1], 'g')} | {_num(p['mean_spl'][0], '.3f')} / "
+            f"{_num(p['mean_spl'][1], '.3f')} | {p['wrong_stops'][0]} / {p['wrong_stops'][1]} | "
+            f"{p['no_stop'][0]} / {p['no_stop'][1]} |")
+    return lines
+
+
+#: What the intervals are, printed under every paired table.
+INTERVAL_NOTE = ("SR and SPL differences are B - A in percentage points over the episodes both "
+                 "finished; in brackets the paired bootstrap 95% interval (10,000 resamples of "
+                 "those episodes, seed 0). An interval that spans 0 does not tell the two apart.")
+
+
+def analysis_markdown(runs: list[Run], pairs: list[tuple[Run, Run, dict]] | None = None) -> str:
+    """Where each run's failures stopped, then every pair of runs on the same episodes
+    (``pairs``: :func:`run_pairs` of ``runs``, computed here if not given)."""
     lines = ["## How the failures ended (calibration check: wrong stops >= 1/3 of a baseline's failures)",
              "", "| Run | Failures | " + " | ".join(STOP_KIND_LABELS[k] for k in analysis.STOP_KINDS)
              + " | Wrong stops / failures |", "|" + "---|" * (3 + len(analysis.STOP_KINDS))]
@@ -218,20 +302,11 @@ def analysis_markdown(runs: list[Run]) -> str:
         share = "-" if m["wrong_stop_share"] is None else f"{m['wrong_stops']} ({m['wrong_stop_share']:.0%})"
         lines.append(f"| {r.label} | {m['failures']} | "
                      + " | ".join(str(m["kinds"][k]) for k in analysis.STOP_KINDS) + f" | {share} |")
-    if len(runs) > 1:
-        ref = runs[0]
-        lines += ["", f"## Paired against {ref.label} (same episodes)", "",
-                  "| A vs B | Episodes | Both succeed | Only A | Only B | Exact McNemar p | "
-                  "Median steps, both succeed (A / B) | Mean SPL, both succeed (A / B) | "
-                  "Wrong stops (A / B) | No stop (A / B) |", "|" + "---|" * 10]
-        for r in runs[1:]:
-            p = analysis.paired(ref.records, r.records)
-            lines.append(
-                f"| {ref.label} vs {r.label} | {p['episodes']} | {p['both']} | {p['only_a']} | "
-                f"{p['only_b']} | {p['p']:.3f} | {_num(p['median_steps'][0], 'g')} / "
-                f"{_num(p['median_steps'][1], 'g')} | {_num(p['mean_spl'][0], '.3f')} / "
-                f"{_num(p['mean_spl'][1], '.3f')} | {p['wrong_stops'][0]} / {p['wrong_stops'][1]} | "
-                f"{p['no_stop'][0]} / {p['no_stop'][1]} |")
+    pairs = run_pairs(runs) if pairs is None else pairs
+    if pairs:
+        lines += ["", "## Paired comparisons (every pair of runs, on the episodes both finished)", ""]
+        lines += paired_rows([(a.label, b.label, p) for a, b, p in pairs])
+        lines += ["", INTERVAL_NOTE]
     return "\n".join(lines) + "\n"
 
 
@@ -243,35 +318,73 @@ STOP_KIND_LABELS: dict[str, str] = {
 }
 
 
-def write_report(dirs: list[str | Path], out: str | Path) -> dict:
-    """``report.md``, ``report.json`` and ``failure_causes.png`` for run folders, in ``out``."""
+#: The way out of ``error[mixed-commits]`` for ``report`` (a template of
+#: :func:`~consistnav_bt.trials.commit.check_one_commit`).
+REPORT_FIX = ("make both at one commit (git checkout {commit}, then run {odd}'s tree again into a "
+              "new --out), or pass --allow-mixed-commits to compare them anyway")
+
+#: The way out of ``error[mixed-commits]`` for an ablation table.
+ABLATION_FIX = ("an ablation table needs every run at one commit: git checkout {commit}, delete "
+                "{odd} and run ablate --resume, or start the ablation again into a new --out")
+
+
+def commit_line(runs: list[Run], mixed: bool) -> str:
+    """The report's commit sentence: the one commit, or each run's when ``mixed``."""
+    if not mixed:
+        return f"Every run made at commit `{commits.commit_of(runs[0].run)}`."
+    stamps = sorted({commits.commit_of(r.run) for r in runs})
+    if len(stamps) == 1:
+        return f"Every run made at commit `{stamps[0]}`."
+    return ("**Runs made at different commits** (compared with --allow-mixed-commits): "
+            + "; ".join(f"{r.label} `{commits.commit_of(r.run)}`" for r in runs) + ".")
+
+
+def write_report(dirs: list[str | Path], out: str | Path, allow_mixed_commits: bool = False) -> dict:
+    """``report.md``, ``report.json`` and ``failure_causes.png`` for run folders, in ``out``.
+
+    Runs made at different commits (:mod:`~consistnav_bt.trials.commit`) are refused with
+    ``error[mixed-commits]`` unless ``allow_mixed_commits``; the report then names each
+    run's commit."""
     runs = [load(d) for d in dirs]
+    if not allow_mixed_commits:
+        commits.check_one_commit([(str(r.path), r.run) for r in runs], REPORT_FIX)
     labels = [r.label for r in runs]
     for i, r in enumerate(runs):  # two runs of one tree: tell them apart by folder
         if labels.count(r.label) > 1:
             r.label = f"{r.label} ({r.path.name})"
     out = check_output_dir(out, "-o")
-    md = "# Trial report\n\n" + comparison_markdown(runs) + "\n" + analysis_markdown(runs) + \
+    pairs = run_pairs(runs)
+    md = "# Trial report\n\n" + commit_line(runs, allow_mixed_commits) + "\n\n" + \
+        comparison_markdown(runs) + "\n" + analysis_markdown(runs, pairs) + \
         "\n![failure causes](failure_causes.png)\n"
     (out / "report.md").write_text(md, encoding="utf-8")
-    data = {"runs": [{"label": r.label, "path": str(r.path), "summary": r.summary,
-                      "error_kinds": error_kinds(r.records),
+    data = {"runs": [{"label": r.label, "path": str(r.path), "commit": commits.commit_of(r.run),
+                      "summary": r.summary, "error_kinds": error_kinds(r.records),
                       "per_category": per_category(r.records),
                       "stop_mix": analysis.stop_mix(r.records)} for r in runs],
-            "paired": [{"a": runs[0].label, "b": r.label, **analysis.paired(runs[0].records, r.records)}
-                       for r in runs[1:]]}
+            "paired": [{"a": a.label, "b": b.label, **p} for a, b, p in pairs]}
     write_json_atomic(out / "report.json", data)
     cause_chart([(r.label, r.summary) for r in runs], out / "failure_causes.png")
     return {"markdown": md, "json": data, "dir": out}
 
 
-def write_ablation(runs: dict[str, Run], suite: str, out: str | Path) -> dict:
-    """``table2.md``, ``table2.json`` and ``failure_causes.png`` for an ablation folder."""
+def write_ablation(runs: dict[str, Run], suite: str, out: str | Path,
+                   variants: Sequence[Variant] = ABLATION) -> dict:
+    """``table2.md``, ``table2.json`` and ``failure_causes.png`` for an ablation folder.
+
+    Every run must have been made at one commit (else ``error[mixed-commits]``); the commit
+    is stamped into both tables, with the paired comparisons of :func:`ablation_pairs`."""
+    stamp = commits.check_one_commit([(str(r.path), r.run) for r in runs.values()], ABLATION_FIX)
     out = check_output_dir(out, "--out")
-    rows = ablation_rows(runs)
-    md = ablation_markdown(rows, suite)
+    rows = ablation_rows(runs, variants)
+    labels = {v.key: v.label for v in variants}
+    pairs = [(a, b, analysis.paired(runs[a].records, runs[b].records))
+             for a, b in ablation_pairs(list(runs), variants)]
+    md = ablation_markdown(rows, suite, stamp, [(labels[a], labels[b], p) for a, b, p in pairs])
     (out / "table2.md").write_text(md, encoding="utf-8")
-    write_json_atomic(out / "table2.json", {"suite": suite, "rows": rows})
+    write_json_atomic(out / "table2.json", {
+        "suite": suite, "commit": stamp, "rows": rows,
+        "paired": [{"a": a, "b": b, **p} for a, b, p in pairs]})
     cause_chart([(r["variant"], runs[r["key"]].summary) for r in rows],
                 out / "failure_causes.png", title=f"Failure causes on {suite}")
-    return {"markdown": md, "rows": rows}
+    return {"markdown": md, "rows": rows, "commit": stamp}

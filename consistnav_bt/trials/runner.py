@@ -12,7 +12,8 @@ It
    (:mod:`~consistnav_bt.trials.plan`; ``episodes`` keeps the first N);
 2. compiles the tree (so a bad tree fails before any worker starts) and builds the run's
    identity from it (:mod:`~consistnav_bt.trials.identity`: every input file's digest,
-   the compiled params, the config, the run hash);
+   the compiled params, the config, the run hash), and stamps the commit of the code
+   (:mod:`~consistnav_bt.trials.commit`, not part of the hash);
 3. opens and locks the results folder (:mod:`~consistnav_bt.trials.store`): a new run,
    or with ``resume`` the same run's finished records, whose episodes are skipped (a
    resume whose identity changed is refused unless ``force_resume``);
@@ -42,6 +43,7 @@ from consistnav_bt.trials import identity as ident
 from consistnav_bt.trials import plan as planning
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT, run_backend
 from consistnav_bt.trials.causes import CauseParams
+from consistnav_bt.trials.commit import code_commit
 from consistnav_bt.trials.episode import default_episode_fn
 from consistnav_bt.trials.metrics import summarize
 from consistnav_bt.trials.progress import TrialProgress
@@ -128,6 +130,9 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
 
     run_id = identity(tree_path, suite, seed, overrides, episode_fn, options=options,
                       config=config)
+    # provenance, not identity: kept out of the run hash (a docs-only commit changes no
+    # episode), stamped into run.json so tables can refuse runs of different commits
+    run_id["commit"] = code_commit()
     # plan before the folder is opened: a suite whose scenes cannot be built or sampled
     # (an unmet min_start_distance, say) fails here and leaves no run.json behind
     tasks = planning.plan_trial(suite, seed, limit=episodes, sampler=sampler)

@@ -24,7 +24,8 @@ If an id appears twice anyway (two runs appending to one folder by hand), the fi
 Every complete line is checked (:func:`~consistnav_bt.trials.record.check_record`): a
 line of the wrong shape is refused with its line and column, never counted.
 
-**Identity.** ``run.json`` holds the run's identity. A folder that already holds a run is
+**Identity.** ``run.json`` holds the run's identity, and ``commit``, the commit of the code
+it started at (:mod:`~consistnav_bt.trials.commit`; each resume adds its own to ``resumes``). A folder that already holds a run is
 refused without ``--resume``. ``--resume`` with a different tree, suite, seed, ``--set`` or
 episode function is refused; so is a resume whose inputs (tree files, leaf code, suite,
 scene specs, package code), config or compiled params changed since the run started, with
@@ -203,8 +204,11 @@ class ResultStore:
                                  f"--force-resume", str(run_file), code="bad-resume")
             history.append({"at": _now(), "pid": os.getpid(), "forced": bool(changed),
                             "records_before": len(records), "changes": changed,
-                            "previous_run_hash": previous.get("run_hash")})
+                            "previous_run_hash": previous.get("run_hash"),
+                            "commit": identity.get("commit")})
+            # the commit stays the one the run started at; each resume records its own
             write_json_atomic(run_file, {**(identity if changed else previous),
+                                         "commit": previous.get("commit") or "unknown",
                                          "started": previous.get("started"),
                                          "resumes": history})
         else:

@@ -1,0 +1,113 @@
+"""The commit stamp of a run (run.json's ``commit``) and the mixed-commits check."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+from consistnav_bt.errors import InputError
+from consistnav_bt.trials import commit
+from consistnav_bt.trials.runner import run_trial
+from consistnav_bt.trials.synthetic import synthetic_episode, synthetic_sampler
+
+
+def git(root, *args) -> str:
+    return subprocess.run(["git", "-C", str(root), "-c", "user.name=t", "-c", "user.email=t@t",
+                           *args], check=True, capture_output=True, text=True).stdout.strip()
+
+
+@pytest.fixture
+def checkout(tmp_path):
+    """A git checkout with code, docs and a .gitignore, one commit."""
+    root = tmp_path / "repo"
+    (root / "consistnav_bt").mkdir(parents=True)
+    (root / "docs").mkdir()
+    (root / "consistnav_bt" / "a.py").write_text("A = 1\n")
+    (root / "docs" / "x.md").write_text("# x\n")
+    (root / ".gitignore").write_text("__pycache__/\n")
+    git(root, "init", "-q")
+    git(root, "add", "-A")
+    git(root, "commit", "-qm", "one")
+    return root
+
+
+def test_a_clean_checkout_is_its_head_commit(checkout):
+    sha = git(checkout, "rev-parse", "HEAD")
+    assert commit.code_commit(checkout) == sha and len(sha) == 40
+    (checkout / "docs" / "x.md").write_text("# changed\n")          # not code
+    (checkout / "notes.txt").write_text("scratch\n")                 # untracked, not code
+    (checkout / "consistnav_bt" / "__pycache__").mkdir()
+    (checkout / "consistnav_bt" / "__pycache__" / "a.pyc").write_bytes(b"\0")   # ignored
+    assert commit.code_commit(checkout) == sha
+
+
+@pytest.mark.parametrize("change", ["edit", "new_tree", "deleted"])
+def test_changed_code_makes_it_dirty(checkout, change):
+    sha = git(checkout, "rev-parse", "HEAD")
+    if change == "edit":
+        (checkout / "consistnav_bt" / "a.py").write_text("A = 2\n")
+    elif change == "new_tree":   # an uncommitted peer tree changes what ablate runs
+        (checkout / "trees" / "peers").mkdir(parents=True)
+        (checkout / "trees" / "peers" / "careful.yaml").write_text("version: 1\n")
+    else:
+        (checkout / "consistnav_bt" / "a.py").unlink()
+    assert commit.code_commit(checkout) == sha + "+dirty"
+
+
+def test_outside_a_checkout_of_its_own_the_commit_is_unknown(tmp_path, checkout):
+    assert commit.code_commit(tmp_path / "nowhere") == "unknown"       # no repository
+    (checkout / "sub").mkdir()
+    assert commit.code_commit(checkout / "sub") == "unknown"          # inside another's
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    git(fresh, "init", "-q")
+    assert commit.code_commit(fresh) == "unknown"                     # no commit yet
+
+
+def test_run_commits_the_start_and_each_other_resume():
+    assert commit.run_commits({}) == ["unknown"]
+    run = {"commit": "a" * 40, "resumes": [{"commit": "a" * 40}, {"forced": False},
+                                           {"commit": "b" * 40}]}
+    assert commit.run_commits(run) == ["a" * 40, "b" * 40]
+    assert commit.commit_of(run) == f"{'a' * 40} then {'b' * 40}"
+    assert commit.short("c" * 40 + "+dirty") == "cccccccccccc+dirty"
+
+
+def test_check_one_commit_names_the_two_runs_their_commits_and_the_fix():
+    runs = [("runs/a", {"commit": "a" * 40}), ("runs/b", {"commit": "a" * 40})]
+    assert commit.check_one_commit(runs, "FIX") == "a" * 40
+    with pytest.raises(InputError) as info:
+        commit.check_one_commit(runs + [("runs/c", {"commit": "c" * 40 + "+dirty"})],
+                                "git checkout {commit}, rerun {odd}")
+    assert str(info.value) == (
+        "runs/c/run.json: error[mixed-commits]: runs runs/a (commit aaaaaaaaaaaa) and runs/c "
+        "(commit cccccccccccc+dirty) were made at different commits; git checkout aaaaaaaaaaaa, "
+        "rerun runs/c")
+
+
+SUITE = """version: 1
+name: synth
+scenes: {generator: apartment, seeds: [1, 2]}
+episodes_per_scene: 2
+protocol: {max_steps: 30}
+"""
+
+
+def test_a_run_stamps_its_commit_and_each_resume_its_own(tmp_path):
+    (tmp_path / "s.yaml").write_text(SUITE)
+    tree = tmp_path / "t.yaml"
+    tree.write_text("version: 1\nname: t\nroot: Running\n")
+    kw = dict(episode_fn=synthetic_episode, sampler=synthetic_sampler, progress=False)
+    run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", episodes=2, **kw)
+    here = commit.code_commit()
+    run_file = tmp_path / "out" / "run.json"
+    assert json.loads(run_file.read_text())["commit"] == here
+    # as if the run had started at another commit: the start stays, the resume adds its own
+    run = json.loads(run_file.read_text())
+    run_file.write_text(json.dumps({**run, "commit": "e" * 40}))
+    run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", resume=True, **kw)
+    run = json.loads(run_file.read_text())
+    assert run["commit"] == "e" * 40 and run["resumes"][-1]["commit"] == here
+    assert commit.run_commits(run) == ["e" * 40, here]
