@@ -56,7 +56,8 @@ def test_ablate_runs_the_peers_at_one_commit_and_stamps_it(home, tmp_path):
     (tmp_path / "s.yaml").write_text(SUITE)
     out = tmp_path / "abl"
     kw = dict(episode_fn=synthetic_episode, sampler=synthetic_sampler, progress=False)
-    result = ablate.run_ablation(tmp_path / "s.yaml", out, **kw)
+    result = ablate.run_ablation(tmp_path / "s.yaml", out, resume=True, **kw)   # --resume on a
+    # fresh folder starts it: the one command to paste for every sitting
     keys = [v.key for v in ablate.ablation_variants()]
     here = code_commit()
     for key in keys:

@@ -123,3 +123,13 @@ def test_the_wheel_carries_the_learned_detectors_weights_and_card(installed):
     where, has_card, files = proc.stdout.splitlines()
     assert Path(where).resolve().is_relative_to(installed["venv"].resolve())
     assert has_card == "True" and files == "['detector', 'verifier']"
+
+
+def test_the_sealed_suites_travel_in_the_wheel_and_its_commit_stamp_is_unknown(installed):
+    code = ("from consistnav_bt.trials import load_suite\n"
+            "from consistnav_bt.trials.commit import code_commit\n"
+            "print(*[load_suite(n).episode_count for n in ('val', 'test', 'large')])\n"
+            "print(code_commit())\n")
+    proc = _run([installed["py"], "-c", code], cwd=installed["work"], env=installed["env"])
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ["100 300 102", "unknown"]   # no checkout, no commit
