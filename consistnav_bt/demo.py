@@ -82,7 +82,8 @@ def how_sure(a: list[dict], b: list[dict], label_a: str, label_b: str) -> str:
         f"How sure, on these {n} episodes ({label_b} - {label_a}, paired bootstrap 95% "
         f"interval in brackets):",
         f"  SR  {diff_cell(p['sr_diff'], p['sr_ci'])} points (exact McNemar p = {p['p']:.3f}; "
-        f"{p['only_b']} episodes only {label_b} solved, {p['only_a']} only {label_a})",
+        f"{p['only_b']} episode{'' if p['only_b'] == 1 else 's'} only {label_b} solved, "
+        f"{p['only_a']} only {label_a})",
         f"  SPL {diff_cell(p['spl_diff'], p['spl_ci'])} points",
         f"An interval this wide is all {n} episodes can tell: the demo shows what the trees "
         f"do, not how much one gains. For the measurement (more episodes, paired intervals) "
@@ -104,7 +105,8 @@ def cmd_demo(args) -> int:
     write_report([out / label for label, _ in DEMO_TREES], out)
     console.print(side_by_side(summaries))
     (la, _), (lb, _) = DEMO_TREES
-    console.print(how_sure(records[0], records[1], la, lb), markup=False, highlight=False)
+    console.print(how_sure(records[0], records[1], la, lb), markup=False, highlight=False,
+                  soft_wrap=True)
     console.print(f"{time.perf_counter() - t0:.0f} s; runs, report.md and failure_causes.png "
                   f"in {out}")
     print(f"render an episode: consistnav-bt render {out / 'consistnav'} EPISODE_ID -o ep.gif",

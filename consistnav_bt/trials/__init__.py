@@ -14,7 +14,9 @@ The ``trial``, ``ablate`` and ``report`` commands are built on these, and so can
   resumably, and writes ``episodes.jsonl``, ``summary.json`` and ``run.json``
   (:class:`TrialResult`: the folder, the summary, the records in plan order);
 - :func:`summarize` turns records into SR, SPL and the six failure causes;
-- :func:`load_run` reads a finished or partial results folder back (``run.json``, records).
+- :func:`load_run` reads a finished or partial results folder back (``run.json``, records);
+- :func:`run_ablation` runs the Table 2 trees and the peers (``trees/peers/*.yaml``) on the
+  same episodes at one commit and writes ``table2.md`` (what ``ablate`` does).
 
 ``docs/trials.md`` documents the suite format, the records, the causes and resuming. The
 modules behind these (``suite``, ``plan``, ``runner``, ``backends``, ``store``, ``metrics``,
@@ -36,6 +38,7 @@ _API = {
     "TrialResult": "consistnav_bt.trials.runner",
     "summarize": "consistnav_bt.trials.metrics",
     "load_run": "consistnav_bt.trials.store",
+    "run_ablation": "consistnav_bt.trials.ablate",
 }
 
 __all__ = sorted(_API)
