@@ -113,7 +113,8 @@ def test_every_knob_is_settable_from_a_mapping():
         if name == "detector":
             assert NoiseModel.from_mapping({name: "learned"}).detector == "learned"
             continue
-        new = value * 0.5 if name not in ("far_range", "full_area_frac", "fp_score_max") else value
+        new = value // 2 if isinstance(value, int) else value * 0.5 if name not in (
+            "far_range", "full_area_frac", "fp_score_max") else value
         assert getattr(NoiseModel.from_mapping({name: new}), name) == new
 
 
@@ -234,7 +235,7 @@ def test_the_knob_table_is_the_noise_models_fields_and_the_docs_table():
     rows = dict(re.findall(r"^\| `(\w+)` \| [^|]+ \| ([^|]+) \|", table, re.M))
     assert set(rows) == set(KNOBS)
     for name, knob in KNOBS.items():
-        if knob.kind == "number":
+        if knob.kind in ("number", "integer"):
             low = f"{knob.low:g}"
             assert rows[name].startswith(f"[{low}, {knob.high:g}]" if knob.high is not None else f">= {low}"), name
 

@@ -109,7 +109,9 @@ class NavigationStack:
 
         ``noise`` is a :class:`NoiseModel` or a suite's ``perception:`` mapping; with
         ``detector: learned`` the stack gets the shipped :class:`LearnedDetector` instead
-        (docs/perception.md).
+        (docs/perception.md). The simulated detector also gets the world's
+        :class:`~consistnav_bt.stack.perception.consistent.SceneLayout` (instance centres,
+        rooms, doors), which its view-consistent errors need (docs/stack.md, "Perception").
         """
         if not isinstance(noise, NoiseModel):
             noise = NoiseModel.from_mapping(noise)
@@ -118,7 +120,10 @@ class NavigationStack:
 
             return cls(LearnedDetector(), world.camera, **params)
         table = {int(i): o.category for i, o in world.instances.items()}
-        return cls(SimulatedDetector(table, noise, seed=seed), world.camera, **params)
+        from consistnav_bt.stack.perception.consistent import SceneLayout
+
+        layout = SceneLayout.of_world(world)
+        return cls(SimulatedDetector(table, noise, seed=seed, layout=layout), world.camera, **params)
 
     @property
     def replans(self) -> int:

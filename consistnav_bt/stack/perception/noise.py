@@ -36,6 +36,24 @@ ITM-like score
     target but noisy, and look-alikes score in between, so ITM helps but does not settle a
     confusion (the paper's tau_itm = 0.12 sits between ``itm_other`` and ``itm_lookalike``).
 
+view-consistent errors (:mod:`consistnav_bt.stack.perception.consistent`; all off by default)
+    A real detector fails *consistently*: the same armchair seen from the same side is
+    "sofa" every time. ``correlation`` is the share of frames in which an instance's label is
+    not drawn afresh but is the one drawn once per episode for its *(view sector, distance
+    band)*: ``view_sectors`` sectors of the direction it is seen from and bands
+    ``distance_band_m`` wide (both with a per-instance phase). The persistent label is drawn
+    from the same confusion row, so the confusion *rate* is unchanged; what changes is that
+    counting frames no longer averages it away. 0 is the independent model, draw for draw; 1
+    is fully persistent; in between, ``1 - correlation`` of the frames flicker to a fresh draw.
+    ``itm_instance_noise`` is the std of an ITM offset drawn once per instance per episode
+    (on top of ``itm_noise`` per frame), so a look-alike may out-score the target all
+    episode. ``fp_anchors_per_room`` places (Poisson) persistent false positives on the walls
+    of each room and on the floor in front of them, each with a stable label (the target or
+    one of its look-alikes) and score, firing with probability ``fp_anchor_fire`` when seen
+    within ``fp_anchor_fov_deg`` of its facing direction, from at most ``fp_anchor_range``,
+    and not hidden, as a box ``fp_anchor_size`` metres a side. With any of them on, the
+    whole-frame ITM is computed from the frame's detections only.
+
 The defaults are calibrated and frozen (see :class:`NoiseModel`): moved from first guesses
 towards real open-vocabulary detector behaviour, never tuned for an executive, until the
 non-executive baseline on the val suite met DESIGN.md's window (SR 0.45-0.75, look-alike /
@@ -66,9 +84,9 @@ class NoiseConfigError(InputError):
 class Knob:
     """One knob of :class:`NoiseModel`: its inclusive range and what it means.
 
-    ``low``/``high`` None mean unbounded; ``kind`` is ``"number"``, ``"confusions"``
-    (the ``{true: {label: p}}`` rows) or ``"choice"`` (one of ``choices``). The default is
-    the :class:`NoiseModel` field's.
+    ``low``/``high`` None mean unbounded; ``kind`` is ``"number"``, ``"integer"`` (a
+    whole number in the range), ``"confusions"`` (the ``{true: {label: p}}`` rows) or
+    ``"choice"`` (one of ``choices``). The default is the :class:`NoiseModel` field's.
     """
 
     name: str
@@ -108,6 +126,17 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("itm_other", 0.0, 1.0, "mean ITM of anything else (and of false positives)"),
     Knob("itm_noise", 0.0, 1.0, "std of ITM noise"),
     Knob("frame_itm_background", 0.0, 1.0, "whole-frame ITM with nothing relevant in view"),
+    Knob("correlation", 0.0, 1.0, "share of frames whose label is the persistent one of the "
+         "instance's (view sector, distance band); 0 = independent per frame"),
+    Knob("view_sectors", 1, 64, "sectors of view direction around an instance (persistent labels)",
+         kind="integer"),
+    Knob("distance_band_m", 0.1, None, "m; width of a distance band (persistent labels)"),
+    Knob("itm_instance_noise", 0.0, 1.0, "std of a per-instance ITM offset drawn once per episode"),
+    Knob("fp_anchors_per_room", 0.0, 10.0, "expected number of persistent false-positive places per room"),
+    Knob("fp_anchor_fov_deg", 0.0, 360.0, "degrees; the view directions an anchor fires from"),
+    Knob("fp_anchor_range", 0.0, None, "m; the farthest an anchor fires from"),
+    Knob("fp_anchor_fire", 0.0, 1.0, "per-frame probability that an anchor in view fires"),
+    Knob("fp_anchor_size", 0.05, 2.0, "m; side of an anchor's box"),
     Knob("detector", None, None, "simulated: segmentation + the knobs above; learned: the shipped "
          "torch detector and verifier (docs/perception.md), which ignores the knobs above",
          kind="choice", choices=("simulated", "learned")),
@@ -181,6 +210,8 @@ def _value_problems(values: Mapping[str, Any], written: set) -> list[Problem]:
 def _number_problems(name: str, value: Any, knob: Knob) -> list[Problem]:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return [Problem((name,), f"perception.{name}: expected a number, got {value!r}")]
+    if knob.kind == "integer" and not isinstance(value, int):
+        return [Problem((name,), f"perception.{name}: expected a whole number, got {value!r}")]
     if not math.isfinite(value):
         return [Problem((name,), f"perception.{name}: {value!r} is not a finite number")]
     if knob.low is not None and value < knob.low:
@@ -265,6 +296,14 @@ class NoiseModel:
     ``confusions`` overrides rows of the confusion matrix: ``{true: {label: p, ...}}``; a
     row's probabilities must sum to at most 1 (the rest keeps the true label).
 
+    The view-consistent knobs (``correlation``, ``itm_instance_noise``,
+    ``fp_anchors_per_room``) are 0, i.e. off, until they are calibrated; with them off the
+    detector is the independent model above, draw for draw (the golden records hold). Their
+    shape knobs have first guesses: 8 view sectors (45 degrees, the side an object is seen
+    from) and 1 m distance bands (a detector's view of an object changes with its size in the
+    image); anchors fire from a 90-degree cone, up to 3.5 m, in 60% of the frames they are in
+    view, as a 0.5 m box (a rug, a poster, a patch of wall).
+
     ``detector`` picks the detector itself: ``simulated`` (this model, the default) or
     ``learned`` (:class:`~consistnav_bt.stack.perception.learned.detector.LearnedDetector`,
     whose errors come from pixels; the other knobs do not apply to it).
@@ -294,6 +333,15 @@ class NoiseModel:
     itm_other: float = 0.06
     itm_noise: float = 0.07
     frame_itm_background: float = 0.05
+    correlation: float = 0.0
+    view_sectors: int = 8
+    distance_band_m: float = 1.0
+    itm_instance_noise: float = 0.0
+    fp_anchors_per_room: float = 0.0
+    fp_anchor_fov_deg: float = 90.0
+    fp_anchor_range: float = 3.5
+    fp_anchor_fire: float = 0.6
+    fp_anchor_size: float = 0.5
     detector: str = "simulated"
 
     def __post_init__(self):
@@ -369,6 +417,13 @@ class NoiseModel:
         if truncated:
             s *= self.truncation_score
         return s
+
+    @property
+    def view_consistent(self) -> bool:
+        """True if any view-consistent effect is on (``correlation``, ``itm_instance_noise``,
+        ``fp_anchors_per_room`` above 0): then the whole-frame ITM comes from the frame's
+        detections only. All off is today's independent model, draw for draw."""
+        return self.correlation > 0 or self.itm_instance_noise > 0 or self.fp_anchors_per_room > 0
 
     def itm_mean(self, true: str, target: str) -> float:
         """Mean ITM-like score of an object of category ``true`` for the prompt ``target``."""
