@@ -67,9 +67,11 @@ def test_the_label_is_the_persistent_draw_of_its_view_key():
 
 
 def test_view_keys_follow_direction_and_distance():
-    keys = {view_key(_facing((1, 2), a, 2.0)[:2], (1, 2), 8, 1.0, 4, 7) for a in np.linspace(0, 2 * math.pi, 64, endpoint=False)}
+    keys = {view_key(_facing((1, 2), a, 2.0)[:2], (1, 2), 8, 1.0, 4, 7)
+            for a in np.linspace(0, 2 * math.pi, 64, endpoint=False)}
     assert {s for s, _ in keys} == set(range(8)) and len({b for _, b in keys}) == 1
-    bands = [view_key(_facing((1, 2), 0.3, d)[:2], (1, 2), 8, 1.0, 4, 7)[1] for d in np.linspace(0.6, 4.4, 40)]
+    bands = [view_key(_facing((1, 2), 0.3, d)[:2], (1, 2), 8, 1.0, 4, 7)[1]
+             for d in np.linspace(0.6, 4.4, 40)]
     assert bands == sorted(bands) and set(bands) == set(range(bands[0], bands[-1] + 1)) and len(set(bands)) >= 4
     # a point and its neighbour a degree away share a key except at one of 8 boundaries
     a = np.linspace(0, 2 * math.pi, 360, endpoint=False)
@@ -245,7 +247,9 @@ def _wall_anchor(**kw) -> Anchor:
 
 
 def test_anchors_are_placed_deterministically_inside_rooms_by_walls_and_not_in_doors():
-    layout = SceneLayout(rooms=(ROOM_RECT, (3.0, -2.0, 7.0, 2.0)), doors=((3.0, 0.0, 0.9, False),))
+    sofa = (0.0, -1.5, 0.45, 1.0, math.pi / 2)  # a sofa against the south wall: nothing under it
+    layout = SceneLayout(rooms=(ROOM_RECT, (3.0, -2.0, 7.0, 2.0)), doors=((3.0, 0.0, 0.9, False),),
+                         footprints=(sofa,))
     a = place_anchors(layout, 2.0, seed=3)
     assert a == place_anchors(layout, 2.0, seed=3) and a != place_anchors(layout, 2.0, seed=4)
     counts = [len(place_anchors(layout, 2.0, seed=s)) for s in range(300)]
@@ -258,6 +262,7 @@ def test_anchors_are_placed_deterministically_inside_rooms_by_walls_and_not_in_d
             gap = min(x - x0, x1 - x, y - y0, y1 - y)
             assert (0.05 < gap < 0.07 and 0.3 <= z <= 1.5) if anc.on_wall else (0.3 < gap < 1.0 and z == 0.0)
             assert not (abs(x - 3.0) < 0.2 and abs(y) < 0.45 + 0.3)  # the doorway
+            assert anc.on_wall or not (abs(x) < 1.1 and y < -1.05 + 0.1)  # the sofa
     assert place_anchors(layout, 0.0, seed=3) == ()
 
 
@@ -338,6 +343,7 @@ def test_for_world_passes_the_layout():
         det = NavigationStack.for_world(world, noise={"fp_anchors_per_room": 3.0}, seed=3).detector
     assert det.layout.rooms == ((0.0, 0.0, 5.0, 4.0),)
     assert det.layout.centres == {o.instance_id: tuple(o.center) for o in spec.objects}
+    assert len(det.layout.footprints) == len(spec.objects)
     assert det.anchors == place_anchors(det.layout, 3.0, 3) and det.seed == 3
 
 

@@ -23,7 +23,7 @@ anchors
     :func:`place_anchors` puts ``Poisson(fp_anchors_per_room)`` false-positive places in
     each room of a :class:`SceneLayout`: half on a wall (0.3-1.5 m up, facing into the
     room), half on the floor 0.3-0.9 m in front of a wall (facing into the room, give or
-    take 30 degrees), never in a doorway. :func:`anchor_in_view` says whether the camera
+    take 30 degrees), never in a doorway nor on the floor under furniture. :func:`anchor_in_view` says whether the camera
     sees one: within ``fp_anchor_fov_deg`` of its facing direction, at most
     ``fp_anchor_range`` away, inside the image, and not hidden (the depth at its pixel is
     its own distance, within :data:`ANCHOR_DEPTH_TOL`).
@@ -105,13 +105,15 @@ class SceneLayout:
 
     ``centres`` ``{instance_id: (x, y)}`` (the view keys; an instance without one gets its
     centre estimated from the view), ``rooms`` ``(x0, y0, x1, y1)`` rectangles on the wall
-    centre lines and ``doors`` ``(x, y, width, horizontal)`` (where anchors go),
-    ``wall_thickness`` metres.
+    centre lines, ``doors`` ``(x, y, width, horizontal)`` and object ``footprints``
+    ``(x, y, half_along, half_across, yaw)`` (where anchors go: not in a doorway, not on
+    the floor under furniture), ``wall_thickness`` metres.
     """
 
     centres: Mapping[int, tuple[float, float]] = field(default_factory=dict)
     rooms: tuple[tuple[float, float, float, float], ...] = ()
     doors: tuple[tuple[float, float, float, bool], ...] = ()
+    footprints: tuple[tuple[float, float, float, float, float], ...] = ()
     wall_thickness: float = 0.1
 
     @classmethod
@@ -120,15 +122,18 @@ class SceneLayout:
         ``spec`` with ``rooms`` (``rect``), ``doors`` (``at``, ``width``, ``horizontal``) and
         ``wall_thickness`` (a :class:`~consistnav_bt.sim.world.PyBulletWorld`; read by
         attribute, so the stack does not import the simulator)."""
-        centres = {int(i): (float(o.center[0]), float(o.center[1]))
-                   for i, o in getattr(world, "instances", {}).items() if hasattr(o, "center")}
+        objects = {int(i): o for i, o in getattr(world, "instances", {}).items() if hasattr(o, "center")}
+        centres = {i: (float(o.center[0]), float(o.center[1])) for i, o in objects.items()}
+        footprints = tuple((float(o.center[0]), float(o.center[1]), float(o.size[1]) / 2.0,
+                            float(o.size[0]) / 2.0, float(o.yaw))
+                           for o in objects.values() if hasattr(o, "size") and hasattr(o, "yaw"))
         spec = getattr(world, "spec", None)
         if spec is None:
-            return cls(centres=centres)
+            return cls(centres=centres, footprints=footprints)
         rooms = tuple(tuple(float(v) for v in r.rect) for r in getattr(spec, "rooms", ()))
         doors = tuple((float(d.at[0]), float(d.at[1]), float(d.width), bool(d.horizontal))
                       for d in getattr(spec, "doors", ()))
-        return cls(centres=centres, rooms=rooms, doors=doors,
+        return cls(centres=centres, rooms=rooms, doors=doors, footprints=footprints,
                    wall_thickness=float(getattr(spec, "wall_thickness", 0.1)))
 
 
@@ -192,12 +197,22 @@ def _in_doorway(x: float, y: float, horizontal: bool, doors, thickness: float) -
     return False
 
 
+def _under_furniture(x: float, y: float, footprints, margin: float = 0.1) -> bool:
+    for cx, cy, along, across, yaw in footprints:
+        dx, dy = x - cx, y - cy
+        a, b = dx * math.cos(yaw) + dy * math.sin(yaw), -dx * math.sin(yaw) + dy * math.cos(yaw)
+        if abs(a) <= along + margin and abs(b) <= across + margin:
+            return True
+    return False
+
+
 def place_anchors(layout: SceneLayout, per_room: float, seed: int, attempts: int = 8) -> tuple[Anchor, ...]:
     """The episode's anchors: ``Poisson(per_room)`` per room of ``layout`` (module docstring).
 
     Every draw is a :func:`hash_uniform` of ``(seed, TAG_PLACE, room, anchor, attempt,
-    field)``, so the anchors are a function of the seed and the layout. A spot in a doorway
-    is drawn again (up to ``attempts`` times, then the anchor is dropped).
+    field)``, so the anchors are a function of the seed and the layout. A spot in a doorway,
+    or on the floor within 0.1 m of an object's footprint, is drawn again (up to
+    ``attempts`` times, then the anchor is dropped).
     """
     if per_room <= 0:
         return ()
@@ -225,6 +240,8 @@ def place_anchors(layout: SceneLayout, per_room: float, seed: int, attempts: int
                     off = 0.3 + 0.6 * u[3]
                     x, y, z = x + off * math.cos(normal), y + off * math.sin(normal), 0.0
                     facing = normal + math.radians(30.0) * (2.0 * u[4] - 1.0)
+                    if _under_furniture(x, y, layout.footprints):
+                        continue
                 out.append(Anchor(len(out), r, (x, y, z), facing, on_wall,
                                   hash_uniform(seed, TAG_PLACE, r, a, -1, 0),
                                   hash_uniform(seed, TAG_PLACE, r, a, -1, 1),
