@@ -23,8 +23,24 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 BROWSER_TESTS = ("test_viewer_browser", "test_viewer_live_browser")
 
 
+#: The skip reason of the tests that need the EGL renderer (tests/test_renderer.py).
+EGL_SKIP = "EGL renderer unavailable"
+
+
+def _egl_skips(terminalreporter) -> list:
+    return [r for r in terminalreporter.stats.get("skipped", [])
+            if EGL_SKIP in str(getattr(r, "longrepr", ""))]
+
+
 def pytest_terminal_summary(terminalreporter):
-    """One loud line when the viewer's browser tests were skipped (no Chromium here)."""
+    """One loud line when the viewer's browser tests were skipped (no Chromium here), and
+    one when the EGL renderer's were (no Mesa EGL here)."""
+    egl_skipped = _egl_skips(terminalreporter)
+    if egl_skipped:
+        reason = str(egl_skipped[0].longrepr[-1]).split(f"{EGL_SKIP}: ", 1)[-1] \
+            if isinstance(egl_skipped[0].longrepr, tuple) else "skipped"
+        terminalreporter.write_line(
+            f"EGL RENDERER TESTS SKIPPED ({len(egl_skipped)}): {reason}", red=True, bold=True)
     skipped = [r for r in terminalreporter.stats.get("skipped", [])
                if any(name in getattr(r, "nodeid", "") for name in BROWSER_TESTS)]
     if not skipped:

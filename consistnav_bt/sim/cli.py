@@ -8,6 +8,7 @@
     consistnav-bt scenes show --suite scenes/suites/val.yaml --seed 103 --episode 2 -o top.png
     consistnav-bt scenes render apartment:7 -o frame.png        # RGB | depth | segmentation
     consistnav-bt scenes render studio --pose 2.5 2.0 90 -o frame.png
+    consistnav-bt scenes render apartment:7 --renderer egl --size 640 480 -o frame.png
 
 A scene is a spec path or built-in name, ``apartment:SEED``, or ``--suite S --seed K``
 (the generator seed of a generator suite, or the index into a ``files:`` suite). Only the
@@ -26,6 +27,7 @@ import numpy as np
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.outputs import check_output
+from consistnav_bt.sim.egl import DEFAULT_RENDERER, RENDERERS
 
 
 def register(subparsers) -> None:
@@ -57,6 +59,9 @@ def register(subparsers) -> None:
                         help="camera pose instead of the episode start (theta in degrees)")
     render.add_argument("--size", type=_image_side, nargs=2, default=(320, 240), metavar=("W", "H"),
                         help="image size, each side 16..2048 (default 320 240)")
+    render.add_argument("--renderer", choices=RENDERERS, default=DEFAULT_RENDERER,
+                        help="tiny (pybullet's TinyRenderer, default) or egl (OpenGL through EGL "
+                             "and Mesa; docs/scenes.md, 'Renderers')")
     render.set_defaults(func=cmd_render)
 
     check = sub.add_parser("check", help="load a spec (or generate a scene) and report problems")
@@ -204,7 +209,7 @@ def cmd_render(args) -> int:
         ep = _episode(spec, args, n, targets, protocol)
         pose = ep.start
         label = f"start of {ep.episode_id} (find {ep.target})"
-    with PyBulletWorld(spec, CameraSpec(width=w, height=h)) as world:
+    with PyBulletWorld(spec, CameraSpec(width=w, height=h), renderer=args.renderer) as world:
         world.set_start(pose)
         obs = world.reset()
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
@@ -226,7 +231,7 @@ def cmd_render(args) -> int:
         for ax in axes:
             ax.set_xticks([])
             ax.set_yticks([])
-        fig.suptitle(f"{spec.name}: {label}, {w}x{h}", fontsize=10)
+        fig.suptitle(f"{spec.name}: {label}, {w}x{h}, {args.renderer} renderer", fontsize=10)
         fig.tight_layout()
         fig.savefig(out, dpi=110)
     finally:

@@ -16,8 +16,14 @@ through a thin wall — the agent does not move at all (no sliding) and the next
 observation has ``collided=True``. LEFT/RIGHT turn 30 degrees in place; STOP does nothing.
 
 Camera. Mounted at 0.88 m looking along the heading, HFOV 79 degrees, 320x240 by default
-(:class:`~consistnav_bt.interfaces.CameraSpec`). ``getCameraImage`` with ER_TINY_RENDERER;
-linear depth ``near * far / (far - (far - near) * z)`` from the z-buffer, NaN outside
+(:class:`~consistnav_bt.interfaces.CameraSpec`). ``getCameraImage`` with ER_TINY_RENDERER
+(``renderer="tiny"``, the default: the same frames on every machine) or, with
+``renderer="egl"``, ER_BULLET_HARDWARE_OPENGL through pybullet's eglRenderer plugin
+(:mod:`consistnav_bt.sim.egl`: loaded right after ``connect``, before any body, and
+checked with one self-check frame whose segmentation must show a body). Segmentation and
+depth agree between the two (about 99.5% of pixels, depth to 1e-4 m); RGB does not (EGL
+has its own lighting model, the :class:`Light` is TinyRenderer's). Linear depth
+``near * far / (far - (far - near) * z)`` from the z-buffer, NaN outside
 ``[depth_min, depth_max]`` and on the background. A render is cached per pose, so a
 blocked FORWARD or a STOP costs no render.
 
@@ -29,6 +35,7 @@ and ``s * 0.1 rad`` of heading, each turn ``s * 30 deg`` of heading noise; seede
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -38,6 +45,7 @@ import numpy as np
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.interfaces import CameraSpec, Observation
+from consistnav_bt.sim import egl
 from consistnav_bt.sim import objects as objlib
 from consistnav_bt.sim.geometry import BoxSet, points_boxes_distance, segment_boxes_distance
 from consistnav_bt.sim.spec import ObjectSpec, SceneSpec
@@ -120,14 +128,19 @@ class PyBulletWorld:
         agent_radius: the agent disc (default 0.18 m).
         light: the renderer's light (default :class:`Light`, what every trial uses); the
             attribute :attr:`light` may be changed between renders (the render cache is
-            keyed on it too).
+            keyed on it too). TinyRenderer's only: EGL lights the scene its own way.
+        renderer: ``"tiny"`` (default) or ``"egl"`` (see the module docstring); ``"egl"``
+            raises :class:`~consistnav_bt.sim.egl.RendererError` (one line) where the plugin
+            or Mesa is missing or the self-check frame is empty.
 
     Use ``set_start(pose)`` before ``reset()``; without it the agent starts at the spec's
     ``start`` or at the free spot nearest the middle of the largest room.
     """
 
     def __init__(self, spec: SceneSpec, camera: CameraSpec = CameraSpec(), odometry_noise: float = 0.0,
-                 seed: int = 0, agent_radius: float = AGENT_RADIUS_M, light: Light | None = None):
+                 seed: int = 0, agent_radius: float = AGENT_RADIUS_M, light: Light | None = None,
+                 renderer: str = egl.DEFAULT_RENDERER):
+        self.renderer = egl.check_renderer(renderer)
         self.spec = spec
         self.light = light if light is not None else Light()
         self.camera = camera
@@ -138,11 +151,21 @@ class PyBulletWorld:
         self._obstacles = BoxSet(spec.obstacle_boxes())
         self.instances: dict[int, ObjectSpec] = {o.instance_id: o for o in spec.objects}
         self._client = pb.connect(pb.DIRECT)
+        self._plugin = None
+        if self.renderer == "egl":  # before any body: loaded after them it draws nothing
+            try:
+                self._plugin = egl.load_plugin(pb, self._client)
+            except BaseException:
+                self.close()
+                raise
         self._uid_to_instance: dict[int, int] = {}
         self._build()
         self._proj = pb.computeProjectionMatrixFOV(
             fov=math.degrees(camera.vfov_rad), aspect=camera.width / camera.height,
             nearVal=NEAR_M, farVal=FAR_M, physicsClientId=self._client)
+        if self.renderer == "egl":
+            self._proj = egl.tiny_pixel_grid(self._proj, camera.width, camera.height)
+            self._self_check()
         self._start: np.ndarray | None = None
         self._pose = np.zeros(3)
         self._est = np.zeros(3)
@@ -333,17 +356,41 @@ class PyBulletWorld:
         rgb, depth, seg = self._cache
         return rgb.copy(), depth.copy(), seg.copy()
 
-    def _render(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _camera_image(self, pose) -> tuple:
+        """pybullet's ``(rgba, zbuf, raw segmentation)`` at ``pose`` with this world's renderer."""
         cam = self.camera
         x, y, th = (float(v) for v in pose)
         eye = (x, y, cam.height_m)
         target = (x + math.cos(th), y + math.sin(th), cam.height_m)
         view = pb.computeViewMatrix(eye, target, (0, 0, 1), physicsClientId=self._client)
-        _, _, rgba, zbuf, raw = pb.getCameraImage(
-            cam.width, cam.height, view, self._proj, renderer=pb.ER_TINY_RENDERER, shadow=0,
-            lightDirection=self.light.direction, lightAmbientCoeff=self.light.ambient,
-            lightDiffuseCoeff=self.light.diffuse, lightSpecularCoeff=self.light.specular,
-            physicsClientId=self._client)
+        kwargs = dict(shadow=0, lightDirection=self.light.direction, physicsClientId=self._client)
+        if self.renderer == "egl":
+            with egl.quiet_native_output():  # the plugin prints a line on every frame
+                img = pb.getCameraImage(cam.width, cam.height, view, self._proj,
+                                        renderer=pb.ER_BULLET_HARDWARE_OPENGL, **kwargs)
+        else:
+            img = pb.getCameraImage(
+                cam.width, cam.height, view, self._proj, renderer=pb.ER_TINY_RENDERER,
+                lightAmbientCoeff=self.light.ambient, lightDiffuseCoeff=self.light.diffuse,
+                lightSpecularCoeff=self.light.specular, **kwargs)
+        return img[2], img[3], img[4]
+
+    def _self_check(self) -> None:
+        """One EGL frame from the middle of the scene must show a body (floors, walls and the
+        ceiling count): an empty one means the plugin is not drawing this client's bodies."""
+        x0, y0, x1, y1 = self.spec.bounds
+        _, _, raw = self._camera_image(((x0 + x1) / 2, (y0 + y1) / 2, 0.0))
+        if not (np.asarray(raw).reshape(-1) >= 0).any():
+            self.close()
+            raise egl.RendererError(
+                f"renderer egl: the self-check frame of scene '{self.spec.name}' is empty (the "
+                f"eglRenderer plugin drew none of its {len(self._uid_to_instance)} objects, "
+                f"walls or floors); check Mesa ({egl.INSTALL_HINT}) or use --renderer tiny",
+                code="egl-empty-frame")
+
+    def _render(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cam = self.camera
+        rgba, zbuf, raw = self._camera_image(pose)
         self.render_count += 1
         h, w = cam.height, cam.width
         rgb = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3])
@@ -369,11 +416,15 @@ class PyBulletWorld:
     def close(self) -> None:
         """Disconnect the pybullet client; the world cannot be used afterwards."""
         if getattr(self, "_client", None) is not None:
-            try:
-                pb.disconnect(physicsClientId=self._client)
-            except pb.error:
-                pass
+            quiet = egl.quiet_native_output() if getattr(self, "_plugin", None) is not None \
+                else contextlib.nullcontext()
+            with quiet:  # the EGL plugin prints a line when its context goes
+                try:
+                    pb.disconnect(physicsClientId=self._client)
+                except pb.error:
+                    pass
             self._client = None
+            self._plugin = None
 
     def __enter__(self) -> "PyBulletWorld":
         return self

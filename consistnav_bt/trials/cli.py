@@ -5,6 +5,7 @@
     consistnav-bt trial --tree trees/consistnav.yaml --suite smoke --out runs/smoke
     consistnav-bt trial --tree consistnav.yaml --suite val --out runs/val --workers 2 --resume
     consistnav-bt ablate --suite val --out runs/ablation --workers 2
+    consistnav-bt trial --tree consistnav.yaml --suite val --out runs/val-egl --renderer egl
     consistnav-bt report runs/ablation/non_executive runs/ablation/consistnav -o runs/report
     consistnav-bt render runs/smoke apartment-0001-e00 -o ep.gif
 
@@ -27,6 +28,7 @@ from consistnav_bt.trials import run_trial
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT
 from consistnav_bt.trials.lock import FolderLock
 from consistnav_bt.trials.runner import SNAPSHOT_MODES
+from consistnav_bt.trials.suite import RENDERERS
 
 
 def parse_set(text: str):
@@ -86,6 +88,11 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                         "every frontier and candidate, for `consistnav-bt view` (docs/viewer.md)")
     p.add_argument("--set", dest="overrides", action="append", type=parse_set, default=[],
                    metavar="K=V", help="override a tree param (repeatable)")
+    p.add_argument("--renderer", choices=RENDERERS, default=None,
+                   help="tiny (pybullet's TinyRenderer, the default) or egl (OpenGL through "
+                        "EGL, Mesa's llvmpipe without a GPU; one thread per worker unless "
+                        "LP_NUM_THREADS is set); over the suite's camera.renderer, part of "
+                        "the run hash")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     live.add_options(p)
 
@@ -170,7 +177,8 @@ def _run(args, tree: Path, out: Path, label: str | None = None, feed=None) -> di
                        resume=args.resume, force_resume=args.force_resume,
                        episode_timeout=args.episode_timeout, snapshots=args.snapshots,
                        overrides=dict(args.overrides), progress=not args.no_progress,
-                       label=label, options=options, feed=feed)
+                       label=label, options=options, feed=feed,
+                       renderer=getattr(args, "renderer", None))
     return result.summary
 
 

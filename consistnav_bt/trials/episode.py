@@ -9,7 +9,8 @@ worker process:
    classes, is loaded once per worker: loading it is 300 ms, compiling 1 ms);
 2. build the pybullet world of the episode's scene
    (:class:`consistnav_bt.sim.world.PyBulletWorld`, odometry noise from
-   ``protocol.odometry_noise``, seeded by the episode's seed) at the episode's start pose,
+   ``protocol.odometry_noise``, seeded by the episode's seed, with the run's camera:
+   ``context.config["camera"]``, renderer and image size) at the episode's start pose,
    and the shared stack over it (:meth:`consistnav_bt.stack.navigation.NavigationStack.for_world`,
    with the suite's ``perception:`` knobs, seeded by the episode's seed);
 3. run :func:`consistnav_bt.engine.loop.run_episode` with three ``on_tick`` hooks: the
@@ -25,6 +26,11 @@ worker process:
 
 Everything random is seeded from ``task.seed``; nothing reads the worker's identity, the
 clock or the order of episodes, so the fields are the same on any backend.
+
+Before any of it, in the process that starts the trial, :func:`preflight` checks that the
+run's renderer can run here (``egl``: the eglRenderer plugin and Mesa render a test frame,
+:func:`consistnav_bt.sim.egl.egl_problem`), so a machine without EGL fails with one line
+before a folder is opened or a worker started.
 """
 
 from __future__ import annotations
@@ -83,13 +89,44 @@ def worker_registry(home: str | None) -> Any:
     return load_registry()
 
 
+def camera_of(config: dict | None) -> tuple[CameraSpec, str]:
+    """``(CameraSpec, renderer)`` of a run's ``config["camera"]`` (default 320x240, tiny)."""
+    settings = dict((config or {}).get("camera") or {})
+    camera = CameraSpec(width=int(settings.get("width", 320)), height=int(settings.get("height", 240)))
+    return camera, str(settings.get("renderer", "tiny"))
+
+
+def preflight(suite: Any, config: dict, workers: int) -> list[str]:
+    """Can this run's episodes render here? Raises a one-line
+    :class:`~consistnav_bt.sim.egl.RendererError` (at the suite's ``camera.renderer`` when
+    the suite chose it) if not; returns warning lines (EGL threads beyond the cores)."""
+    from consistnav_bt.sim import egl
+
+    _, renderer = camera_of(config)
+    if renderer != "egl":
+        return []
+    problem = egl.egl_problem()
+    if problem is not None:
+        if suite.camera.get("renderer") == "egl":
+            line, col = suite.where("camera", "renderer")
+            raise egl.RendererError(f"camera.renderer: egl: {problem}", str(suite.path), line, col)
+        raise egl.RendererError(f"--renderer egl: {problem}")
+    warning = egl.thread_warning(workers)
+    return [warning] if warning else []
+
+
 def warm_up(context: Any) -> None:
     """Import the simulator and load the registry before the first episode (called once by
-    each worker), so that cost (about 0.7 s) is not billed to an episode's setup."""
+    each worker), so that cost (about 0.7 s) is not billed to an episode's setup; with the
+    EGL renderer, also its probe (a child process rendering one frame, about 1 s)."""
     import consistnav_bt.sim.world  # noqa: F401
     import consistnav_bt.stack.navigation  # noqa: F401
 
     worker_registry(getattr(context, "home", None))
+    if camera_of(getattr(context, "config", None))[1] == "egl":
+        from consistnav_bt.sim import egl
+
+        egl.egl_problem()
 
 
 def build_stack(world: Any, suite: Any, seed: int) -> Any:
@@ -112,9 +149,10 @@ def default_episode_fn(task: Any, context: Any) -> dict:
     scene = task.scene_spec
     compiled = compile_file(context.tree_path, overrides=dict(context.overrides),
                             registry=worker_registry(getattr(context, "home", None)))
-    world = PyBulletWorld(scene, CameraSpec(),
+    camera, renderer = camera_of(context.config)
+    world = PyBulletWorld(scene, camera,
                           odometry_noise=float(suite.protocol.get("odometry_noise", 0.0)),
-                          seed=task.seed)
+                          seed=task.seed, renderer=renderer)
     recorder = None
     try:
         world.set_start(np.asarray(episode.start, dtype=float))
@@ -191,5 +229,7 @@ def default_episode_fn(task: Any, context: Any) -> dict:
         world.close()
 
 
-#: Workers call ``episode_fn.warm_up(context)`` once, if the episode function has one.
+#: Workers call ``episode_fn.warm_up(context)`` once, if the episode function has one; the
+#: runner calls ``episode_fn.preflight(suite, config, workers)`` before anything runs.
 default_episode_fn.warm_up = warm_up
+default_episode_fn.preflight = preflight

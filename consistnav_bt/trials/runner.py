@@ -8,7 +8,10 @@
 
 It
 
-1. loads the suite (:mod:`~consistnav_bt.trials.suite`) and plans its episodes
+1. loads the suite (:mod:`~consistnav_bt.trials.suite`), settles the camera (the suite's
+   ``camera:`` with ``renderer`` over it: ``config["camera"]``, part of the run hash), asks
+   the episode function whether it can run (its ``preflight``: the default one checks
+   that EGL works when the renderer is ``egl``) and plans the episodes
    (:mod:`~consistnav_bt.trials.plan`; ``episodes`` keeps the first N);
 2. compiles the tree (so a bad tree fails before any worker starts) and builds the run's
    identity from it (:mod:`~consistnav_bt.trials.identity`: every input file's digest,
@@ -31,6 +34,7 @@ module's episode sampler. Tests and benchmarks pass the synthetic ones
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,7 +50,7 @@ from consistnav_bt.trials.episode import default_episode_fn
 from consistnav_bt.trials.metrics import summarize
 from consistnav_bt.trials.progress import TrialProgress
 from consistnav_bt.trials.store import ResultStore
-from consistnav_bt.trials.suite import Suite, load_suite
+from consistnav_bt.trials.suite import RENDERERS, Suite, load_suite
 from consistnav_bt.trials.worker import EpisodeContext, EpisodeFn
 
 SNAPSHOT_MODES = ("none", "failures", "all")
@@ -75,8 +79,10 @@ def compile_tree(tree_path: Path, overrides: dict) -> tuple[Any, Any]:
 
 def identity(tree_path: Path, suite: Suite, seed: int, overrides: dict, episode_fn: Any,
              options: dict | None = None, config: dict | None = None) -> dict:
-    """``run.json``'s identity of a run (:func:`consistnav_bt.trials.identity.build`)."""
+    """``run.json``'s identity of a run (:func:`consistnav_bt.trials.identity.build`);
+    ``config["camera"]`` defaults to the suite's camera (:meth:`Suite.camera_settings`)."""
     compiled, registry = compile_tree(tree_path, overrides)
+    config = {"camera": suite.camera_settings(), **(config or {})}
     return ident.build(tree_path, compiled, registry, suite, seed, overrides, episode_fn,
                        options=options, config=config)
 
@@ -91,7 +97,8 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
               sampler: planning.Sampler = planning.default_sampler,
               options: dict | None = None, cause_params: CauseParams | None = None,
               progress: bool = True, label: str | None = None,
-              config: dict | None = None, feed: Any = None) -> TrialResult:
+              config: dict | None = None, feed: Any = None,
+              renderer: str | None = None) -> TrialResult:
     """Run a trial (see the module docstring); returns its :class:`TrialResult`.
 
     ``episode_timeout``: seconds an episode may run before its worker is killed and it
@@ -100,7 +107,8 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
     ``config``: more settings of the stack, recorded and compared under ``config`` in
     ``run.json`` (:func:`consistnav_bt.trials.identity.config_section`). ``feed``: a
     :class:`~consistnav_bt.trials.feed.TickFeed` the episodes' ticks go to, live (not part
-    of the run's identity).
+    of the run's identity). ``renderer``: ``tiny`` or ``egl`` over the suite's
+    ``camera.renderer`` (``--renderer``); the settled camera is ``config["camera"]``.
 
     Raises :class:`~consistnav_bt.errors.InputError` (one line) for a bad suite, a missing
     tree, an occupied or locked ``out_dir``, or a ``resume`` of a different run.
@@ -122,9 +130,17 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
     if episode_timeout is not None and not float(episode_timeout) > 0:
         raise InputError(f"--episode-timeout must be a positive number of seconds, not "
                          f"{episode_timeout}", code="bad-option")
+    if renderer is not None and renderer not in RENDERERS:
+        raise InputError(f"--renderer must be one of {', '.join(RENDERERS)}, not {renderer!r}",
+                         code="bad-option")
     suite = suite if isinstance(suite, Suite) else load_suite(suite)
     seed = suite.seed if seed is None else int(seed)
     overrides = dict(overrides or {})
+    config = {**(config or {}), "camera": suite.camera_settings(renderer)}
+    preflight = getattr(episode_fn, "preflight", None)
+    if preflight is not None:  # a renderer that cannot run fails here, before any folder
+        for line in preflight(suite, config, workers):
+            print(line, file=sys.stderr)
 
     run_id = identity(tree_path, suite, seed, overrides, episode_fn, options=options,
                       config=config)

@@ -14,13 +14,16 @@ A suite (``scenes/suites/*.yaml``, DESIGN.md "Trials")::
     targets: [chair, bed, plant, toilet, tv_monitor, sofa]   # optional filter
     perception: {}                # noise-model overrides (docs/scenes.md)
     protocol: {}                  # max_steps, success_distance, ... overrides
+    camera: {renderer: tiny, width: 320, height: 240}   # optional; --renderer overrides
 
 :func:`load_suite` reads the file through the bounded positioned reader
 (:mod:`consistnav_bt.yaml_source`) and checks everything before anything runs: the shape
 and the types, ``scenes.params`` against the generator's params
 (:func:`~consistnav_bt.sim.generator.param_problems`), ``perception`` against the noise
 model's knob table (:func:`~consistnav_bt.stack.perception.noise.knob_problems`) and
-``protocol`` against the protocol table (:data:`~consistnav_bt.sim.episodes.PROTOCOL`).
+``protocol`` against the protocol table (:data:`~consistnav_bt.sim.episodes.PROTOCOL`),
+``camera`` against :data:`CAMERA_KEYS` (a renderer of
+:data:`~consistnav_bt.sim.egl.RENDERERS`, image sides in 16..2048).
 Every independent problem is collected and all are raised together as one
 :class:`SuiteError`, one line each, ``FILE:LINE:COL: error[bad-suite]: message``, pointing
 at the offending key or value; a check on a value already reported is skipped.
@@ -37,6 +40,7 @@ from typing import Any
 from consistnav_bt import paths
 from consistnav_bt.diagnostics import DiagnosticInputError, Diagnostics, did_you_mean
 from consistnav_bt.sim.catalog import GENERATORS
+from consistnav_bt.sim.egl import DEFAULT_RENDERER, RENDERERS
 from consistnav_bt.sim.episodes import PROTOCOL, protocol_problems
 from consistnav_bt.sim.generator import DEFAULT_PARAMS, param_problems
 from consistnav_bt.stack.perception.noise import knob_problems
@@ -45,7 +49,12 @@ from consistnav_bt.yaml_source import (SUITE_CODES, Map, Scalar, Seq, Value, des
                                        read_source)
 
 TOP_LEVEL_KEYS = ("version", "name", "description", "seed", "scenes", "episodes_per_scene",
-                  "targets", "perception", "protocol")
+                  "targets", "perception", "protocol", "camera")
+#: The ``camera:`` keys and their defaults (what a suite without ``camera:`` renders with).
+DEFAULT_CAMERA: dict[str, Any] = {"renderer": DEFAULT_RENDERER, "width": 320, "height": 240}
+CAMERA_KEYS = tuple(DEFAULT_CAMERA)
+#: Image sides a suite may ask for (pixels), as ``scenes render --size``.
+IMAGE_SIDE = (16, 2048)
 SCENES_KEYS = ("generator", "seeds", "params", "files")
 _NAME = re.compile(r"^[a-z][a-z0-9_\-]*$")
 
@@ -63,6 +72,8 @@ class Suite:
         targets: the target filter, or None for every category present.
         perception: noise-model overrides for the detector.
         protocol: task-protocol overrides (``max_steps``, ``success_distance``, ...).
+        camera: the ``camera:`` mapping as written (``renderer``, ``width``, ``height``;
+            :meth:`camera_settings` fills in the defaults).
         digest: sha256 of the file's bytes, so a resumed run can tell the suite changed.
         positions: ``(line, col)`` of each value (``path`` of keys and list indices) and each
             key (``path + ("<key>",)``), so a later check (the episode plan) can still point
@@ -77,6 +88,7 @@ class Suite:
     targets: tuple[str, ...] | None = None
     perception: dict[str, Any] = field(default_factory=dict)
     protocol: dict[str, Any] = field(default_factory=dict)
+    camera: dict[str, Any] = field(default_factory=dict)
     description: str = ""
     digest: str = ""
     positions: dict[tuple, tuple[int, int]] = field(default_factory=dict, compare=False, repr=False)
@@ -107,6 +119,14 @@ class Suite:
     def episode_count(self) -> int:
         """Episodes in the whole suite: scenes x episodes_per_scene."""
         return self.scene_count * self.episodes_per_scene
+
+    def camera_settings(self, renderer: str | None = None) -> dict[str, Any]:
+        """``{renderer, width, height}`` the episodes render with: the suite's ``camera:``
+        over :data:`DEFAULT_CAMERA`, and ``renderer`` (``--renderer``) over both."""
+        settings = {**DEFAULT_CAMERA, **self.camera}
+        if renderer is not None:
+            settings["renderer"] = renderer
+        return settings
 
     def where(self, *path: Any, key: bool = False) -> tuple[int, int]:
         """``(line, col)`` of the value at ``path`` (of its key with ``key=True``), or of the
@@ -251,6 +271,9 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
     if protocol is not None:
         for key, message in protocol_problems(protocol.plain()):
             c.err(protocol.key(key) if key not in PROTOCOL else protocol.get(key), message)
+    camera = c.mapping(doc, "camera")
+    if camera is not None:
+        _check_camera(c, camera)
     if diags.has_errors:
         raise SuiteError(sorted(diags, key=lambda d: (d.line, d.col)))
 
@@ -260,6 +283,7 @@ def suite_from_text(text: str, file: str | Path = "<suite>") -> Suite:
                  scenes=dict(plain["scenes"]), episodes_per_scene=plain["episodes_per_scene"],
                  targets=tuple(targets) if targets is not None else None,
                  perception=plain.get("perception") or {}, protocol=plain.get("protocol") or {},
+                 camera=plain.get("camera") or {},
                  description=plain.get("description") or "",
                  digest=hashlib.sha256(text.encode()).hexdigest(), positions=_positions(doc))
 
@@ -349,6 +373,22 @@ def _check_files(c: _Checker, scenes: Map, base: Path) -> None:
         elif not _scene_file(base, f.value).is_file():
             c.err(f, f"scene file '{f.value}' not found (relative paths are resolved against "
                      f"the suite's folder, then scenes/)")
+
+
+def _check_camera(c: _Checker, camera: Map) -> None:
+    """``camera:``: known keys, ``renderer`` one of :data:`RENDERERS`, sides in :data:`IMAGE_SIDE`."""
+    lo, hi = IMAGE_SIDE
+    for k, v in camera.pairs:
+        if k.value not in CAMERA_KEYS:
+            c.err(k, f"unknown key '{k.value}' in camera{did_you_mean(str(k.value), CAMERA_KEYS)} "
+                     f"(expected {', '.join(CAMERA_KEYS)})")
+        elif k.value == "renderer":
+            if not (isinstance(v, Scalar) and v.value in RENDERERS):
+                c.err(v, f"camera.renderer must be one of {', '.join(RENDERERS)}, not {_shown(v)}"
+                         f"{did_you_mean(str(getattr(v, 'value', '')), RENDERERS)}")
+        elif not (isinstance(v, Scalar) and _is_int(v.value) and lo <= v.value <= hi):
+            c.err(v, f"camera.{k.value} must be an integer number of pixels in [{lo}, {hi}], "
+                     f"not {_shown(v)}")
 
 
 def _check_targets(c: _Checker, targets: Value | None) -> None:

@@ -4,7 +4,10 @@ An *episode function* has the signature ``episode_fn(task, context) -> dict``: i
 :class:`~consistnav_bt.trials.plan.EpisodeTask` and returns the record's fields (see
 :mod:`consistnav_bt.trials.record`), everything but ``failure_cause``. It may carry a
 ``warm_up(context)`` attribute, which each worker calls once before its first episode
-(:func:`warm_up_worker`; imports and caches that should not be billed to an episode). The default one,
+(:func:`warm_up_worker`; imports and caches that should not be billed to an episode), and a
+``preflight(suite, config, workers) -> [warning lines]`` attribute, which the runner calls
+in the parent before anything runs (raise a one-line error there for a run that cannot
+work on this machine, such as ``--renderer egl`` without Mesa). The default one,
 :func:`consistnav_bt.trials.episode.default_episode_fn`, compiles the tree and drives the
 pybullet world; tests and benchmarks inject their own (it must be a module-level function
 so that worker processes and Ray can import it).
