@@ -4,6 +4,8 @@
 
     .venv/bin/python -m benchmarks.bench_trials                 # synthetic CPU-bound episodes
     .venv/bin/python -m benchmarks.bench_trials --real --repeat 1   # the real stack, 16 episodes of default.yaml
+    .venv/bin/python -m benchmarks.bench_trials --val           # issue 10: the first 40 val episodes
+    .venv/bin/python -m benchmarks.bench_trials --val --episodes 2 --json -   # a quick check, JSON only
 
 Measures
 
@@ -19,13 +21,29 @@ The synthetic episode (:mod:`consistnav_bt.trials.synthetic`) burns a fixed amou
 per step, so it measures the runner and not the simulator; ``--real`` runs
 :func:`consistnav_bt.trials.episode.default_episode_fn` with ``trees/consistnav.yaml`` on the
 episodes of ``scenes/suites/default.yaml`` (``--episodes``, default all 16) instead.
+
+``--val`` is issue 10's matrix instead, in one run, on the first ``--episodes`` (default
+40) episodes of ``scenes/suites/val.yaml`` with the real stack, one run per configuration:
+
+- episodes per hour of ``trees/consistnav.yaml`` and ``trees/ablation/non_executive.yaml``
+  at 1 and 2 workers (TinyRenderer, 320x240), and the 2 / 1 ratio of each;
+- the full tree at 640x480 with 2 workers, TinyRenderer against EGL (one llvmpipe thread
+  per worker: ``LP_NUM_THREADS=1`` unless set), and the EGL / TinyRenderer ratio; and at
+  320x240 with EGL, 2 workers;
+- how many episodes end differently between the two renderers (the same episodes, the
+  same tree): ``success`` differs, or any of success, stop, steps and failure cause.
+
+``--json FILE`` writes the results as JSON too; ``--json -`` prints only the JSON.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import os
 import platform
+import sys
 import statistics
 import tempfile
 import time
@@ -33,6 +51,7 @@ from pathlib import Path
 
 from consistnav_bt import paths
 from consistnav_bt.trials.runner import run_trial
+from consistnav_bt.trials.suite import load_suite
 from consistnav_bt.trials.synthetic import synthetic_episode, synthetic_sampler
 
 SYNTH_SUITE = """version: 1
@@ -64,16 +83,137 @@ def timed(tree, suite, out, repeat: int = 1, **kw) -> tuple[float, list[dict]]:
     return best
 
 
+#: ``--val``'s runs, in order: (tree, renderer, width x height, workers).
+VAL_RUNS = (
+    ("consistnav.yaml", "tiny", (320, 240), 1),
+    ("consistnav.yaml", "tiny", (320, 240), 2),
+    ("ablation/non_executive.yaml", "tiny", (320, 240), 1),
+    ("ablation/non_executive.yaml", "tiny", (320, 240), 2),
+    ("consistnav.yaml", "tiny", (640, 480), 2),
+    ("consistnav.yaml", "egl", (640, 480), 2),
+    ("consistnav.yaml", "egl", (320, 240), 2),
+)
+
+
+def outcome(record: dict) -> tuple:
+    """What "ends differently" compares: success, stop, steps and failure cause."""
+    return (record.get("success"), record.get("stopped"), record.get("steps"),
+            record.get("failure_cause"))
+
+
+def outcome_differences(a: list[dict], b: list[dict]) -> dict:
+    """Episodes of two runs of the same plan whose success differs, and whose outcome does."""
+    rb = {r["episode_id"]: r for r in b}
+    pairs = [(r, rb[r["episode_id"]]) for r in a if r["episode_id"] in rb]
+    return {"episodes": len(pairs),
+            "success_differs": sum(x.get("success") != y.get("success") for x, y in pairs),
+            "outcome_differs": sum(outcome(x) != outcome(y) for x, y in pairs)}
+
+
+def val_matrix(episodes: int, repeat: int, tmp: Path, quiet: bool) -> dict:
+    """Issue 10's runs (:data:`VAL_RUNS`) on the first ``episodes`` of ``val``; see the
+    module docstring. A renderer that cannot run here is reported, not fatal."""
+    from consistnav_bt.sim import egl
+
+    os.environ.setdefault(egl.THREADS_ENV, str(egl.DEFAULT_THREADS))  # workers inherit it
+    base = load_suite("val")
+    problem = egl.egl_problem()
+    runs, records = [], {}
+    for tree, renderer, (w, h), workers in VAL_RUNS:
+        key = f"{Path(tree).stem} {renderer} {w}x{h} {workers}w"
+        if renderer == "egl" and problem is not None:
+            print(f"bench_trials: skipping {key}: renderer egl: {problem}", file=sys.stderr)
+            continue
+        suite = dataclasses.replace(base, camera={"renderer": renderer, "width": w, "height": h})
+        seconds, recs = timed(paths.resolve("trees", tree), suite, tmp / key.replace(" ", "_"),
+                              repeat, workers=workers, episodes=episodes)
+        records[key] = recs
+        ok = [r for r in recs if r.get("error") is None]
+        runs.append({"tree": Path(tree).stem, "renderer": renderer, "size": f"{w}x{h}",
+                     "workers": workers, "episodes": len(recs), "errors": len(recs) - len(ok),
+                     "seconds": round(seconds, 1),
+                     "episodes_per_hour": round(3600.0 * len(recs) / seconds, 1),
+                     "sr": round(sum(bool(r["success"]) for r in ok) / max(len(ok), 1), 3),
+                     "mean_steps": round(statistics.mean(r["steps"] for r in ok), 1) if ok else None})
+        if not quiet:
+            print(f"bench_trials: {key}: {len(recs)} episodes in {seconds:.0f} s", file=sys.stderr)
+
+    def eph(tree, renderer, size, workers):
+        return next((r["episodes_per_hour"] for r in runs if (r["tree"], r["renderer"], r["size"],
+                     r["workers"]) == (tree, renderer, size, workers)), None)
+
+    def ratio(a, b):
+        return round(a / b, 3) if a and b else None
+
+    scaling = {t: ratio(eph(t, "tiny", "320x240", 2), eph(t, "tiny", "320x240", 1))
+               for t in ("consistnav", "non_executive")}
+    renderers = {}
+    for size in ("320x240", "640x480"):
+        a = records.get(f"consistnav tiny {size} 2w")
+        b = records.get(f"consistnav egl {size} 2w")
+        renderers[size] = {"tiny_episodes_per_hour": eph("consistnav", "tiny", size, 2),
+                           "egl_episodes_per_hour": eph("consistnav", "egl", size, 2),
+                           "egl_vs_tiny": ratio(eph("consistnav", "egl", size, 2),
+                                                eph("consistnav", "tiny", size, 2)),
+                           **(outcome_differences(a, b) if a and b else {})}
+    return {
+        "mode": f"val matrix (first {episodes} episodes of val, real stack)",
+        "episodes": episodes,
+        "repeats": repeat,
+        "threads": egl.threads(),
+        "egl": problem or egl.cached_probe().gl_renderer,
+        "runs": runs,
+        "ratio_2_vs_1_workers": scaling,
+        "renderers_2_workers": renderers,
+        "load_average_1min_at_end": round(os.getloadavg()[0], 2),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+    }
+
+
+def print_val(results: dict) -> None:
+    """``--val``'s table."""
+    print(f"{results['mode']}; {results['machine']}; load {results['load_average_1min_at_end']}; "
+          f"egl: {results['egl']}, LP_NUM_THREADS={results['threads']}")
+    print("| tree | renderer | size | workers | episodes | errors | seconds | episodes / hour | SR | mean steps |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in results["runs"]:
+        print(f"| {r['tree']} | {r['renderer']} | {r['size']} | {r['workers']} | {r['episodes']} | "
+              f"{r['errors']} | {r['seconds']} | {r['episodes_per_hour']} | {r['sr']} | {r['mean_steps']} |")
+    for tree, ratio in results["ratio_2_vs_1_workers"].items():
+        print(f"2 / 1 workers, {tree} (TinyRenderer, 320x240): {ratio}")
+    for size, v in results["renderers_2_workers"].items():
+        diff = (f"; outcome differs in {v['outcome_differs']} of {v['episodes']} episodes "
+                f"(success in {v['success_differs']})") if "episodes" in v else ""
+        print(f"{size}, 2 workers: egl / tiny episodes per hour {v['egl_vs_tiny']}{diff}")
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--real", action="store_true",
                     help="the real stack (trees/consistnav.yaml) on scenes/suites/default.yaml")
-    ap.add_argument("--episodes", type=int, default=16, help="with --real: episodes to run")
+    ap.add_argument("--val", action="store_true",
+                    help="issue 10's matrix on the first --episodes of val (module docstring)")
+    ap.add_argument("--episodes", type=int, default=None,
+                    help="with --real: episodes to run (default 16); with --val: the first N "
+                         "episodes of val (default 40; 2 for a quick check)")
     ap.add_argument("--work", type=int, default=1500, help="synthetic CPU rounds per step")
-    ap.add_argument("--repeat", type=int, default=3, help="runs per configuration (fastest kept)")
-    ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    ap.add_argument("--repeat", type=int, default=None,
+                    help="runs per configuration, fastest kept (default 3; 1 with --val)")
+    ap.add_argument("--json", metavar="FILE",
+                    help="also write the results as JSON (-: print only the JSON)")
     args = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="bench-trials-"))
+    if args.val:
+        results = val_matrix(args.episodes or 40, args.repeat or 1, tmp, quiet=args.json == "-")
+        if args.json == "-":
+            print(json.dumps(results))
+            return results
+        print_val(results)
+        if args.json:
+            Path(args.json).write_text(json.dumps(results, indent=2))
+        return results
+    args.episodes = args.episodes or 16
+    args.repeat = args.repeat or 3
     if args.real:
         tree = paths.resolve("trees", "consistnav.yaml")
         suite = "default"
@@ -123,6 +263,9 @@ def main(argv: list[str] | None = None) -> dict:
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, "
                    f"Python {platform.python_version()}",
     }
+    if args.json == "-":
+        print(json.dumps(results))
+        return results
     for k, v in results.items():
         print(f"{k:36s} {v:.3f}" if isinstance(v, float) else f"{k:36s} {v}")
     if args.json:

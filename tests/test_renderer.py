@@ -214,14 +214,16 @@ def test_the_plugin_is_refused_once_a_body_exists():
 
 def test_a_plugin_loaded_after_the_bodies_draws_nothing_and_the_self_check_says_so(need_egl):
     world = PyBulletWorld(generate(1), CameraSpec(width=32, height=24))  # bodies first ...
+    client = world.client
     with egl.quiet_native_output():  # ... then the plugin, bypassing the guard
         world._plugin = pb.loadPlugin(egl.plugin_path(), "_eglRendererPlugin", physicsClientId=world.client)
-    world.renderer = "egl"
+    world.renderer, world._unchecked = "egl", True
     with pytest.raises(egl.RendererError) as info:
-        world._self_check()
+        world.reset()
     assert info.value.code == "egl-empty-frame" and "self-check frame of scene 'apartment-1' is empty" \
         in str(info.value)
-    assert world.client is None  # the self-check closed the world
+    assert world.client is None  # the self-check closed the world ...
+    assert client not in egl._POOL  # ... and did not keep its client
 
 
 # -- EGL frames ---------------------------------------------------------------------------
@@ -246,12 +248,31 @@ def test_egl_frames_agree_with_tinyrenderer_on_segmentation_and_depth(need_egl, 
         assert a.rgb.shape == b.rgb.shape and b.rgb.any()
 
 
+def test_a_kept_egl_client_renders_as_a_fresh_one(need_egl):
+    """Closing an EGL world keeps its client (emptied) for the next one; the next world's
+    frames are those of a world on a client of its own, to the bit."""
+    camera = CameraSpec(width=64, height=48)
+    egl.drain_pool(pb)
+    fresh = frames(2, "egl", camera, [LEFT, FORWARD])
+    assert len(egl._POOL) == 1
+    kept = egl._POOL[0]
+    frames(1, "egl", camera, [LEFT])  # another scene on the kept client
+    with PyBulletWorld(generate(2), camera, renderer="egl") as world:
+        assert world.client == kept
+        world.reset()
+        again = [world.step(LEFT), world.step(FORWARD)]
+    for a, b in zip(fresh, again):
+        assert np.array_equal(a.rgb, b.rgb) and np.array_equal(a.seg, b.seg)
+        assert np.array_equal(a.depth, b.depth, equal_nan=True)
+
+
 def test_egl_says_nothing_on_stdout_and_sets_one_llvmpipe_thread(need_egl, capfd, monkeypatch):
     monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    egl.drain_pool(pb)  # so this world loads the plugin
     with PyBulletWorld(generate(1), CameraSpec(width=32, height=24), renderer="egl") as world:
         world.reset()
         world.step(LEFT)
-        assert world.render_count == 2  # the self-check frame is not counted
+        assert world.render_count == 2  # the first frame is the self-check, no extra render
     assert os.environ["LP_NUM_THREADS"] == "1"
     out, err = capfd.readouterr()
     assert out == "" and "EGL" not in err

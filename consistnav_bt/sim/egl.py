@@ -36,6 +36,7 @@ on *every* frame); :func:`quiet_native_output` sends file descriptors 1 and 2 to
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import ctypes.util
@@ -247,6 +248,63 @@ def load_plugin(pb, client: int) -> int:
         raise RendererError(f"renderer egl: pybullet could not load the eglRenderer plugin; "
                             f"check Mesa ({INSTALL_HINT}) or use --renderer tiny")
     return plugin
+
+
+#: pybullet clients of this process with the plugin loaded and no bodies, for the next EGL
+#: world (:func:`acquire_client`); at most :data:`POOL_SIZE` are kept.
+_POOL: list[int] = []
+POOL_SIZE = 2
+
+
+def acquire_client(pb) -> int:
+    """A DIRECT pybullet client with the plugin loaded and no bodies: a pooled one, or a
+    new one (:func:`load_plugin` right after ``connect``).
+
+    Loading the plugin costs about 0.4 s (an OpenGL context, its shaders compiled by LLVM),
+    more than a trial episode's other setup together; a client handed back with
+    :func:`release_client` is emptied with ``resetSimulation``, which keeps the plugin
+    drawing the bodies created afterwards, so a worker pays the load once.
+    """
+    while _POOL:
+        client = _POOL.pop()
+        if pb.isConnected(physicsClientId=client) and not pb.getNumBodies(physicsClientId=client):
+            return client
+    client = pb.connect(pb.DIRECT)
+    try:
+        load_plugin(pb, client)
+    except BaseException:
+        pb.disconnect(physicsClientId=client)
+        raise
+    return client
+
+
+def release_client(pb, client: int, keep: bool = True) -> None:
+    """Empty ``client`` (``resetSimulation``) and keep it for the next :func:`acquire_client`,
+    or disconnect it when :data:`POOL_SIZE` are kept already or ``keep`` is False (a client
+    that failed its self-check); quietly: the plugin says goodbye on stdout."""
+    with quiet_native_output():
+        try:
+            if keep and len(_POOL) < POOL_SIZE and client not in _POOL:
+                pb.resetSimulation(physicsClientId=client)
+                _POOL.append(client)
+                _drain_at_exit(pb)
+            else:
+                pb.disconnect(physicsClientId=client)
+        except pb.error:
+            pass
+
+
+@functools.lru_cache(maxsize=1)
+def _drain_at_exit(pb) -> None:
+    """Once per process: disconnect the kept clients at exit, quietly (pybullet's own
+    clean-up would let the plugin print its goodbye after a command's output)."""
+    atexit.register(drain_pool, pb)
+
+
+def drain_pool(pb) -> None:
+    """Disconnect every kept client (the next EGL world loads the plugin afresh)."""
+    while _POOL:
+        release_client(pb, _POOL.pop(), keep=False)
 
 
 def tiny_pixel_grid(proj, width: int, height: int) -> list[float]:

@@ -19,8 +19,9 @@ Camera. Mounted at 0.88 m looking along the heading, HFOV 79 degrees, 320x240 by
 (:class:`~consistnav_bt.interfaces.CameraSpec`). ``getCameraImage`` with ER_TINY_RENDERER
 (``renderer="tiny"``, the default: the same frames on every machine) or, with
 ``renderer="egl"``, ER_BULLET_HARDWARE_OPENGL through pybullet's eglRenderer plugin
-(:mod:`consistnav_bt.sim.egl`: loaded right after ``connect``, before any body, and
-checked with one self-check frame whose segmentation must show a body). Segmentation and
+(:mod:`consistnav_bt.sim.egl`: loaded right after ``connect``, before any body, the client
+kept for the next EGL world when this one closes; the first frame is a self-check, its
+segmentation must show a body). Segmentation and
 depth agree between the two (about 99.5% of pixels, depth to 1e-4 m); RGB does not (EGL
 has its own lighting model, the :class:`Light` is TinyRenderer's). Linear depth
 ``near * far / (far - (far - near) * z)`` from the z-buffer, NaN outside
@@ -35,7 +36,6 @@ and ``s * 0.1 rad`` of heading, each turn ``s * 30 deg`` of heading noise; seede
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import sys
@@ -150,14 +150,10 @@ class PyBulletWorld:
         self._rng = np.random.default_rng(self._seed)
         self._obstacles = BoxSet(spec.obstacle_boxes())
         self.instances: dict[int, ObjectSpec] = {o.instance_id: o for o in spec.objects}
-        self._client = pb.connect(pb.DIRECT)
-        self._plugin = None
-        if self.renderer == "egl":  # before any body: loaded after them it draws nothing
-            try:
-                self._plugin = egl.load_plugin(pb, self._client)
-            except BaseException:
-                self.close()
-                raise
+        # EGL: a client whose plugin was loaded before any body (loaded after them it draws
+        # nothing), kept from an earlier EGL world of this process if there is one
+        self._client = egl.acquire_client(pb) if self.renderer == "egl" else pb.connect(pb.DIRECT)
+        self._unchecked = self.renderer == "egl"
         self._uid_to_instance: dict[int, int] = {}
         self._build()
         self._proj = pb.computeProjectionMatrixFOV(
@@ -165,7 +161,6 @@ class PyBulletWorld:
             nearVal=NEAR_M, farVal=FAR_M, physicsClientId=self._client)
         if self.renderer == "egl":
             self._proj = egl.tiny_pixel_grid(self._proj, camera.width, camera.height)
-            self._self_check()
         self._start: np.ndarray | None = None
         self._pose = np.zeros(3)
         self._est = np.zeros(3)
@@ -375,13 +370,13 @@ class PyBulletWorld:
                 lightSpecularCoeff=self.light.specular, **kwargs)
         return img[2], img[3], img[4]
 
-    def _self_check(self) -> None:
-        """One EGL frame from the middle of the scene must show a body (floors, walls and the
-        ceiling count): an empty one means the plugin is not drawing this client's bodies."""
-        x0, y0, x1, y1 = self.spec.bounds
-        _, _, raw = self._camera_image(((x0 + x1) / 2, (y0 + y1) / 2, 0.0))
+    def _self_check(self, raw) -> None:
+        """The first EGL frame (``raw`` segmentation) must show a body: the agent stands
+        inside the scene, so the floor, a wall or the ceiling is always in view, and an empty
+        frame means the plugin is not drawing this client's bodies."""
+        self._unchecked = False
         if not (np.asarray(raw).reshape(-1) >= 0).any():
-            self.close()
+            self.close(keep=False)
             raise egl.RendererError(
                 f"renderer egl: the self-check frame of scene '{self.spec.name}' is empty (the "
                 f"eglRenderer plugin drew none of its {len(self._uid_to_instance)} objects, "
@@ -391,6 +386,8 @@ class PyBulletWorld:
     def _render(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cam = self.camera
         rgba, zbuf, raw = self._camera_image(pose)
+        if self._unchecked:
+            self._self_check(raw)
         self.render_count += 1
         h, w = cam.height, cam.width
         rgb = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3])
@@ -413,18 +410,18 @@ class PyBulletWorld:
 
     # --- lifetime ---------------------------------------------------------------------
 
-    def close(self) -> None:
-        """Disconnect the pybullet client; the world cannot be used afterwards."""
+    def close(self, keep: bool = True) -> None:
+        """Disconnect the pybullet client (an EGL one is emptied and kept for the next EGL
+        world of this process unless ``keep=False``); the world cannot be used afterwards."""
         if getattr(self, "_client", None) is not None:
-            quiet = egl.quiet_native_output() if getattr(self, "_plugin", None) is not None \
-                else contextlib.nullcontext()
-            with quiet:  # the EGL plugin prints a line when its context goes
+            if getattr(self, "renderer", None) == "egl":
+                egl.release_client(pb, self._client, keep=keep)
+            else:
                 try:
                     pb.disconnect(physicsClientId=self._client)
                 except pb.error:
                     pass
             self._client = None
-            self._plugin = None
 
     def __enter__(self) -> "PyBulletWorld":
         return self
