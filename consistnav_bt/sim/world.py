@@ -21,9 +21,10 @@ Camera. Mounted at 0.88 m looking along the heading, HFOV 79 degrees, 320x240 by
 ``renderer="egl"``, ER_BULLET_HARDWARE_OPENGL through pybullet's eglRenderer plugin
 (:mod:`consistnav_bt.sim.egl`: loaded right after ``connect``, before any body, the client
 kept for the next EGL world when this one closes; the first frame is a self-check, its
-segmentation must show a body). Segmentation and
-depth agree between the two (about 99.5% of pixels, depth to 1e-4 m); RGB does not (EGL
-has its own lighting model, the :class:`Light` is TinyRenderer's). Linear depth
+segmentation must show a body; its projection is moved half a pixel to TinyRenderer's
+sampling grid). Segmentation and depth agree between the two (more than 99.9% of pixels,
+depth to about 1e-4 of the range); RGB does not (EGL has its own lighting model, the
+:class:`Light` is TinyRenderer's). Linear depth
 ``near * far / (far - (far - near) * z)`` from the z-buffer, NaN outside
 ``[depth_min, depth_max]`` and on the background. A render is cached per pose, so a
 blocked FORWARD or a STOP costs no render.
@@ -130,8 +131,8 @@ class PyBulletWorld:
             attribute :attr:`light` may be changed between renders (the render cache is
             keyed on it too). TinyRenderer's only: EGL lights the scene its own way.
         renderer: ``"tiny"`` (default) or ``"egl"`` (see the module docstring); ``"egl"``
-            raises :class:`~consistnav_bt.sim.egl.RendererError` (one line) where the plugin
-            or Mesa is missing or the self-check frame is empty.
+            raises :class:`~consistnav_bt.sim.egl.RendererError` (one line) here where the
+            plugin or Mesa is missing, and at the first frame if that frame is empty.
 
     Use ``set_start(pose)`` before ``reset()``; without it the agent starts at the spec's
     ``start`` or at the free spot nearest the middle of the largest room.

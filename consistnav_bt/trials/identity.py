@@ -45,9 +45,10 @@ What decides an episode, and how it is recorded:
     The settings of the stack around the tree: today ``perception`` (the suite's noise
     knobs) and ``protocol`` (the task protocol: budget, success radius, odometry noise),
     the episode function's ``options``, and ``runtime`` (Python and the versions of the
-    package's dependencies). It is a mapping so that later settings join it by name: a
-    caller passes ``config={"renderer": "egl"}`` to :func:`build` (``run_trial(config=...)``)
-    and a resume with another renderer is then refused with ``config.renderer changed``.
+    package's dependencies). It is a mapping so that later settings join it by name: the
+    runner passes ``config={"camera": {"renderer": "egl", "width": 320, "height": 240}}``
+    to :func:`build` (the suite's ``camera:`` with ``--renderer`` over it), and a resume
+    with another renderer is then refused with ``config.camera changed``.
 
 ``run_hash`` is the sha256 of all of the above but the paths as given (``tree_path``,
 ``suite_path``), in canonical JSON. Two runs with the same hash run the same episodes.
