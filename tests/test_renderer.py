@@ -47,7 +47,9 @@ def need_egl():
 
 @pytest.fixture
 def fresh_probe():
-    """The probe's per-process cache emptied before and after (a test changes what it sees)."""
+    """The probe's per-process cache emptied before and after (a test changes what it sees),
+    and no kept EGL client (the next EGL world loads the plugin, so it meets the probe)."""
+    egl.drain_pool(pb)
     egl.cached_probe.cache_clear()
     yield
     egl.cached_probe.cache_clear()
