@@ -199,6 +199,20 @@ def test_the_thread_rule():
         "the 2 cores; use fewer --workers or a smaller LP_NUM_THREADS")
 
 
+def test_the_preflight_warns_in_one_line_when_workers_x_threads_exceed_the_cores(monkeypatch):
+    from consistnav_bt.trials.episode import preflight
+
+    suite = suite_from_text(SUITE, "cam.yaml")
+    monkeypatch.setattr(egl, "egl_problem", lambda: None)
+    monkeypatch.setenv("LP_NUM_THREADS", "3")
+    cores = os.cpu_count() or 1
+    assert preflight(suite, {"camera": suite.camera_settings()}, cores) == []  # tiny: nothing
+    (line,) = preflight(suite, {"camera": suite.camera_settings("egl")}, cores)
+    assert line == (f"warning: --renderer egl with {cores} workers x LP_NUM_THREADS=3 llvmpipe "
+                    f"threads is more than the {cores} cores; use fewer --workers or a smaller "
+                    f"LP_NUM_THREADS")
+
+
 # -- the load order -----------------------------------------------------------------------
 def test_the_plugin_is_refused_once_a_body_exists():
     client = pb.connect(pb.DIRECT)
