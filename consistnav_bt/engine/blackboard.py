@@ -85,6 +85,9 @@ for _k, _t, _d in (
     ("/memory/pcm", "CandidateMemory", "the Persistent Candidate Memory, eq. (candidate)"),
     ("/memory/objects", "ObjectMap",
      "the non-executive baseline's fused target objects (position, confidence, frames)"),
+    ("/memory/careful", "TrackStore",
+     "the careful peer's fused tracks (position, decaying confidence, target and look-alike "
+     "frames, mean ITM, rejected), its committed goal, approach point and arrival look"),
     ("/exec/pursuit", "Pursuit", "the active candidate's pursuit: docking-point planner distances "
      "d_now, d_best, steps since d_best improved, rank persistence"),
     ("/guard/spin", "SpinBudget", "anti-spin: spin budget b_spin and the previous pose"),
@@ -99,7 +102,10 @@ for _k, _t, _d in (
     ("/exec/failed_regions", "list[(x,y)]", "failed regions F_t"),
     ("/exec/transitions", "list[dict]", "transitions taken this episode: step, from, to, reason, node"),
     ("/plan/subgoal", "ndarray[2] | None", "the subgoal gamma_t* the planner drives to"),
-    ("/plan/subgoal_kind", "str", "frontier, approach, verify, dock, recovery or none"),
+    ("/plan/subgoal_kind", "str", "frontier, approach, verify, dock, recovery, face (turning to "
+     "look at the object at its docking/approach point) or none"),
+    ("/plan/goal_object", "int", "the careful peer's goal: the id of the track in /memory/careful "
+     "it heads for, or -1"),
     ("/plan/path", "ndarray[N,2] | None", "the planned path to the subgoal"),
     ("/plan/proposed_action", "str", "the action the planner proposes before the guards"),
     ("/act/action", "str", "the action emitted this step: FORWARD, LEFT, RIGHT or STOP"),
