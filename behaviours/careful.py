@@ -95,7 +95,8 @@ class CarefulGoalSubgoal(Leaf):
 
     The goal is the most confident track with ``conf >= tau_conf``, seen in ``min_frames``
     frames and not rejected; a committed goal is kept while ``conf >= keep_conf`` unless
-    another beats it by ``switch_margin``. The approach point is the nearest free point
+    another beats it by ``switch_margin``; a goal given up while the agent looks at it on
+    arrival (CarefulArrival) is rejected. The approach point is the nearest free point
     ``dock_r_min``-``dock_r_max`` from the track (the baseline's rule, widened if none is
     free), chosen again when the track moved more than ``dock_refresh`` or the point became
     unreachable, never while looking at the goal on arrival.
@@ -122,9 +123,7 @@ class CarefulGoalSubgoal(Leaf):
         i = -1
         if store is not None:
             p = self.p
-            i = careful.choose_goal(store.conf, store.hits, store.rejected, store.committed,
-                                    p.tau_conf, p.min_frames, p.keep_conf, p.switch_margin)
-            store.commit(i)
+            i = careful.settle_goal(store, p.tau_conf, p.min_frames, p.keep_conf, p.switch_margin)
         if i < 0:
             self.write("/plan/goal_object", -1)
             return NO

@@ -35,9 +35,10 @@ the stop rule (:func:`stop_rule`)
     re-detected as the target since the agent arrived.
 re-detection on arrival (:func:`arrival_step`)
     At the approach point the agent turns to look at the track for up to ``look_steps``
-    frames; if the stop rule does not hold by then, the track is rejected for the rest of
-    the episode (never a goal again; its detections keep fusing into it, so they found no
-    new track) and the agent goes back to exploring.
+    frames; if the stop rule does not hold by then, or the goal is given up meanwhile
+    (:func:`settle_goal`: its confidence fell below ``keep_conf``, or another track beats it),
+    the track is rejected for the rest of the episode (never a goal again; its detections
+    keep fusing into it, so they found no new track) and the agent goes back to exploring.
 
 Everything here is numpy and :mod:`consistnav_bt.task`; the leaves of
 ``behaviours/careful.py`` read the blackboard, call these and write back.
@@ -431,6 +432,26 @@ def arrival_step(store: TrackStore, t: int, within: bool, look_steps: int, n_fra
         store.reject(i)
         return REJECT
     return LOOK
+
+
+def settle_goal(store: TrackStore, tau_conf: float, min_frames: int, keep_conf: float,
+                switch_margin: float) -> int:
+    """Choose the goal (:func:`choose_goal`) and commit to it; returns it (-1: none).
+
+    A goal given up *while the agent was looking at it on arrival* (its confidence fell
+    below ``keep_conf``, or another track now beats it: seen as a look-alike, or not seen,
+    from up close) is rejected, not merely dropped - otherwise it could become the goal
+    again as soon as it is seen as the target from afar.
+    """
+    i = store.committed
+    choice = choose_goal(store.conf, store.hits, store.rejected, i, tau_conf, min_frames,
+                         keep_conf, switch_margin)
+    if choice != i and i >= 0 and store.look_track == i and store.look_frames > 0:
+        store.reject(i)
+        choice = choose_goal(store.conf, store.hits, store.rejected, -1, tau_conf, min_frames,
+                             keep_conf, switch_margin)
+    store.commit(choice)
+    return choice
 
 
 def needs_new_dock(store: TrackStore, dock_distance: float, refresh: float) -> bool:
