@@ -49,7 +49,9 @@ class UpdateCarefulTracks(Leaf):
     ``radius`` (else found one) and boost its confidence by score x ITM weight; labels of
     the target's look-alike group cut it; every track decays by ``decay`` per frame and by
     ``miss_decay`` more when it is in view (field of view, ``view_range``, not occluded in
-    the depth image) and not detected. Always SUCCESS.
+    the depth image) and not detected. A detection without a world position (no depth fix,
+    as up close) counts for the committed goal when the goal is in view and the box spans
+    its image column (``place_on_goal``); otherwise it is dropped. Always SUCCESS.
 
     Usage in YAML::
 
@@ -71,18 +73,19 @@ class UpdateCarefulTracks(Leaf):
             store = careful.TrackStore(self.config)
             self.write("/memory/careful", store)
         target = self.read("/episode/target")
-        pos, kinds, scores, itm = [], [], [], []
-        for det in self.read_or("/perception/detections", ()) or ():
-            kind = careful.evidence_kind(det.category, target)
-            if kind == careful.IGNORE or det.position is None:
-                continue
-            pos.append((float(det.position[0]), float(det.position[1])))
-            kinds.append(kind)
-            scores.append(float(det.score))
-            itm.append(float(det.itm))
         camera = self.read_or("/obs/camera", None)
         view = None if camera is None else careful.View.of(
             camera, self.read("/obs/pose"), self.read_or("/obs/depth", None))
+        pos, kinds, scores, itm = [], [], [], []
+        for det in self.read_or("/perception/detections", ()) or ():
+            kind = careful.evidence_kind(det.category, target)
+            xy = det.position if det.position is not None else careful.place_on_goal(det.box, store, view)
+            if kind == careful.IGNORE or xy is None:
+                continue
+            pos.append((float(xy[0]), float(xy[1])))
+            kinds.append(kind)
+            scores.append(float(det.score))
+            itm.append(float(det.itm))
         store.update(np.asarray(pos).reshape(-1, 2), np.asarray(kinds, dtype=np.int64),
                      np.asarray(scores), np.asarray(itm), int(self.read("/obs/step")), view)
         self.feedback_message = f"{len(store)} tracks, goal {store.committed}"

@@ -85,6 +85,19 @@ def test_a_track_behind_a_nearer_surface_is_occluded_but_not_behind_nothing():
     assert careful.in_view([[1.3, 0.0]], view(depth=wall), *args).tolist() == [True]   # its own face
 
 
+def test_an_unprojected_detection_whose_box_spans_the_goal_counts_for_the_goal():
+    cam = CameraSpec()
+    store = arrived_store()                                               # goal 0 at (1, 0)
+    v = view(camera=cam)
+    u = careful.image_column(store.xy[0], v)
+    assert u == pytest.approx(cam.cx)                                     # dead ahead: the centre
+    assert careful.place_on_goal((int(u) - 20, 0, int(u) + 20, 50), store, v) == pytest.approx([1.0, 0.0])
+    assert careful.place_on_goal((0, 0, 40, 50), store, v) is None        # a box off to the left
+    assert careful.place_on_goal((0, 0, cam.width, 50), store, view(pose=(0.0, 0.0, math.pi))) is None
+    store.commit(-1)
+    assert careful.place_on_goal((0, 0, cam.width, 50), store, v) is None  # no goal
+
+
 def test_detections_within_the_radius_fuse_and_farther_ones_found_new_tracks():
     store = TrackStore(CarefulConfig(radius=0.5))
     store.update(np.array([[1.0, 0.0], [1.3, 0.0], [3.0, 0.0]]), np.array([TARGET] * 3),

@@ -56,7 +56,7 @@ Example::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -226,6 +226,33 @@ def in_view(xy, view: View, view_range: float, margin_deg: float, occlusion_marg
             if valid.sum() and (win[valid] < along[k] - occlusion_margin).mean() > 0.5:
                 ok[k] = False
     return ok
+
+
+def image_column(xy, view: View) -> float:
+    """The image column (pixels, may lie outside the image) where ``xy`` appears; NaN
+    when it is not in front of the camera."""
+    x, y, th = view.pose
+    dx, dy = float(xy[0]) - x, float(xy[1]) - y
+    along = dx * math.cos(th) + dy * math.sin(th)
+    if along <= 1e-6:
+        return math.nan
+    return view.cx + view.fx * (dx * math.sin(th) - dy * math.cos(th)) / along
+
+
+def place_on_goal(box, store: "TrackStore", view: View | None) -> np.ndarray | None:
+    """Where an *unprojected* detection (no depth fix: up close, most of the object is
+    nearer than the depth range) belongs: the committed goal's position when the goal is in
+    view (:func:`in_view`) and the box's columns span the goal's image column, else None.
+    So the arrival look, a step or two from the object, can re-detect it."""
+    i = store.committed
+    if view is None or i < 0 or box is None:
+        return None
+    cfg = store.config
+    near = replace(view, depth_min=0.0)          # up close is exactly where this is for
+    if not in_view(store.xy[i:i + 1], near, cfg.view_range, cfg.view_margin_deg, cfg.occlusion_margin)[0]:
+        return None
+    u = image_column(store.xy[i], view)
+    return store.xy[i].copy() if box[0] <= u < box[2] else None
 
 
 # -- the store -----------------------------------------------------------------------------
