@@ -98,8 +98,8 @@ class CarefulGoalSubgoal(Leaf):
 
     The goal is the most confident track with ``conf >= tau_conf``, seen in ``min_frames``
     frames and not rejected; a committed goal is kept while ``conf >= keep_conf`` unless
-    another beats it by ``switch_margin``; a goal given up while the agent looks at it on
-    arrival (CarefulArrival) is rejected. The approach point is the nearest free point
+    another beats it by ``switch_margin``; a goal given up on arrival (CarefulArrival) is
+    rejected. The approach point is the nearest free point
     ``dock_r_min``-``dock_r_max`` from the track (the baseline's rule, widened if none is
     free), chosen again when the track moved more than ``dock_refresh`` or the point became
     unreachable, never while looking at the goal on arrival.
@@ -157,10 +157,11 @@ class CarefulArrival(Leaf):
     stop rule holds, reject it after ``look_steps`` frames without. SUCCESS always (after
     PlanAction, whose proposal it replaces at the goal).
 
-    Within ``r_stop`` (planner distance) of the approach point of ``/plan/goal_object``,
-    each step is a look frame: STOP when the track was labelled the target in ``n_frames``
-    frames and in more frames than a look-alike, its mean ITM is at least
-    ``itm_threshold``, and it was re-detected since the agent arrived; otherwise the agent
+    Arrival starts when the agent comes within ``arrive_radius`` (planner distance) of the
+    approach point of ``/plan/goal_object``; within ``r_stop`` each step is a look frame:
+    STOP when the track was labelled the target in ``n_frames`` frames and in more frames
+    than a look-alike, its mean ITM is at least ``itm_threshold``, and it was re-detected
+    as the target since arrival started; otherwise the agent
     turns towards the track's centre (LEFT or RIGHT, so it stays in view; ``/plan/subgoal_kind``
     ``face``). After ``look_steps`` look frames without a STOP the track is rejected for the
     episode and the next tick explores (or heads for the next track). Farther away it
@@ -169,11 +170,12 @@ class CarefulArrival(Leaf):
     Usage in YAML::
 
         - PlanAction
-        - CarefulArrival: {r_stop: 0.28, look_steps: 8, n_frames: 4, itm_threshold: 0.2}
+        - CarefulArrival: {r_stop: 0.28, arrive_radius: 0.75, look_steps: 8, n_frames: 4, itm_threshold: 0.2}
     """
 
     PARAMS = {
         "r_stop": Param(float, 0.28, "at the goal within this planner distance of its approach point (m)", range=(0.0, 5.0)),
+        "arrive_radius": Param(float, 0.75, "arrival starts within this planner distance of the approach point (m): target frames from then on are re-detections", range=(0.0, 10.0)),
         "look_steps": Param(int, 8, "look frames at the goal before it is rejected", range=(1, 500)),
         "n_frames": Param(int, 4, "the goal must have been labelled the target in at least this many frames", range=(1, 1000)),
         "itm_threshold": Param(float, 0.2, "the goal's mean ITM over its target frames must be at least this", range=(0.0, 1.0)),
@@ -188,10 +190,10 @@ class CarefulArrival(Leaf):
         if (store is None or i < 0 or i != store.committed or goal is None
                 or self.read_or("/plan/subgoal_kind", "none") != "approach"):
             return OK
-        within = self.nav_query().distance(np.asarray(goal)) <= self.p.r_stop
+        d = float(self.nav_query().distance(np.asarray(goal)))
         p = self.p
-        decision = careful.arrival_step(store, int(self.read("/obs/step")), bool(within),
-                                        p.look_steps, p.n_frames, p.itm_threshold)
+        decision = careful.arrival_step(store, int(self.read("/obs/step")), d, p.r_stop,
+                                        p.arrive_radius, p.look_steps, p.n_frames, p.itm_threshold)
         if decision == careful.STOP_HERE:
             self.write("/plan/proposed_action", STOP)
         elif decision == careful.LOOK:

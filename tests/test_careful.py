@@ -159,12 +159,26 @@ def arrived_store(hits=4, itm=0.3):
 
 def test_arrival_stops_only_on_a_redetection_after_arriving():
     store = arrived_store()
-    assert arrival_step(store, 10, False, 8, 4, 0.2) == careful.GO        # not there yet
-    assert arrival_step(store, 11, True, 8, 4, 0.2) == careful.LOOK       # hits are all from before
-    assert arrival_step(store, 11, True, 8, 4, 0.2) == careful.LOOK       # same step: one frame
+    assert arrival_step(store, 10, 2.0, 0.28, 1.0, 8, 4, 0.2) == careful.GO  # not there yet
+    assert arrival_step(store, 11, 0.1, 0.28, 1.0, 8, 4, 0.2) == careful.LOOK       # hits are all from before
+    assert arrival_step(store, 11, 0.1, 0.28, 1.0, 8, 4, 0.2) == careful.LOOK       # same step: one frame
     assert store.look_frames == 1 and store.look_start == 11
     store.update(*one((1.0, 0.0)), t=12)                                  # seen again, here
-    assert arrival_step(store, 12, True, 8, 4, 0.2) == careful.STOP_HERE
+    assert arrival_step(store, 12, 0.1, 0.28, 1.0, 8, 4, 0.2) == careful.STOP_HERE
+
+
+def test_a_redetection_on_the_final_approach_counts_one_farther_away_does_not():
+    store = arrived_store()
+    store.update(*one((1.0, 0.0)), t=9)                                   # seen 1.5 m away
+    assert arrival_step(store, 9, 1.5, 0.28, 1.0, 8, 4, 0.2) == careful.GO
+    assert store.look_start == -1                                         # not arrived yet
+    assert arrival_step(store, 10, 0.8, 0.28, 1.0, 8, 4, 0.2) == careful.GO
+    assert store.look_start == 10 and store.look_frames == 0              # arriving, no look yet
+    assert arrival_step(store, 11, 0.1, 0.28, 1.0, 8, 4, 0.2) == careful.LOOK
+    store = arrived_store()
+    assert arrival_step(store, 10, 0.8, 0.28, 1.0, 8, 4, 0.2) == careful.GO
+    store.update(*one((1.0, 0.0)), t=10)                                  # seen on the final approach
+    assert arrival_step(store, 11, 0.1, 0.28, 1.0, 8, 4, 0.2) == careful.STOP_HERE
 
 
 def test_arrival_rejects_the_goal_after_look_steps_without_a_redetection():
@@ -172,7 +186,7 @@ def test_arrival_rejects_the_goal_after_look_steps_without_a_redetection():
     decisions = []
     for t in range(10, 20):
         store.update(*one((1.0, 0.0), itm=0.1), t=t)
-        decisions.append(arrival_step(store, t, True, 3, 4, 0.2))
+        decisions.append(arrival_step(store, t, 0.1, 0.28, 1.0, 3, 4, 0.2))
         if decisions[-1] == careful.REJECT:
             break
     assert decisions == [careful.LOOK, careful.LOOK, careful.REJECT]
@@ -180,7 +194,7 @@ def test_arrival_rejects_the_goal_after_look_steps_without_a_redetection():
     assert choose_goal(store.conf, store.hits, store.rejected, -1, 0.5, 2, 0.25, 0.2) == -1
 
 
-def test_a_goal_given_up_while_looking_at_it_is_rejected_and_one_given_up_on_the_way_is_not():
+def test_a_goal_given_up_on_arrival_is_rejected_and_one_given_up_on_the_way_is_not():
     store = arrived_store()
     store.update(*one((3.0, 0.0)), t=4)
     store.update(*one((3.0, 0.0)), t=5)                                   # a second track, 1
@@ -189,8 +203,9 @@ def test_a_goal_given_up_while_looking_at_it_is_rejected_and_one_given_up_on_the
     assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 1 and store.rejected[0] == 0
     store.conf[0] = 0.99
     assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 1            # kept: 0.99 - 0.96 < 0.2
-    arrival_step(store, 6, True, 8, 4, 0.2)                               # arrived at 1, looking
-    store.conf[1] = 0.2                                                   # lost while looking
+    arrival_step(store, 6, 0.6, 0.28, 1.0, 8, 4, 0.2)                     # arriving at 1
+    assert store.look_frames == 0
+    store.conf[1] = 0.2                                                   # lost on arrival
     assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 0 and store.rejected.tolist() == [0, 1]
 
 
@@ -201,7 +216,7 @@ def test_the_approach_point_is_kept_while_looking_and_renewed_when_the_goal_move
     assert not careful.needs_new_dock(store, 0.5, 0.3)
     store.xy[0] = (1.5, 0.0)
     assert careful.needs_new_dock(store, 0.5, 0.3)                        # moved 0.5 m
-    arrival_step(store, 9, True, 8, 4, 0.2)
+    arrival_step(store, 9, 0.1, 0.28, 1.0, 8, 4, 0.2)
     assert not careful.needs_new_dock(store, math.inf, 0.3)               # looking: keep it
 
 
@@ -245,9 +260,10 @@ def test_the_careful_tree_stops_at_a_plain_target(tree):
     assert 0.2 <= math.hypot(h.poses[-1][0] - 3.0, h.poses[-1][1] - 2.0) <= 1.15
 
 
-def lookalike_script(near_range=1.2):
-    # a bed labelled "sofa" from afar (recognised as a bed only up close: at the approach
-    # point, 0.5-0.85 m from it), and a true sofa farther away; both seen in the field of view
+def lookalike_script(near_range=1.7):
+    # a bed labelled "sofa" from afar (recognised as a bed only on arrival: within 1.7 m, the
+    # approach point 0.5-0.85 m from it plus arrive_radius), and a true sofa farther away;
+    # both seen only in the field of view
     return Script(target="sofa", seed=2, frontiers=[(8.0, 0.0)], objects=[
         ScriptedObject((2.5, 0.5), "sofa", score=0.8, itm=0.3, near_category="bed",
                        near_range=near_range, fov_only=True),
@@ -255,13 +271,13 @@ def lookalike_script(near_range=1.2):
 
 
 def test_a_lookalike_recognised_on_arrival_is_rejected_and_the_true_target_found(tree):
-    kinds = []
+    goals = []
     h = Harness(lookalike_script())
-    r = h.run(tree, on_tick=lambda step, store: kinds.append(store.get("/plan/subgoal_kind")))
+    r = h.run(tree, on_tick=lambda step, store: goals.append(store.get("/plan/goal_object")))
     store = blackboard.storage()["/memory/careful"]
     bed = careful.associate(store.xy, (2.5, 0.5), 0.75)
-    assert store.rejected[bed] == 1 and store.conflicts[bed] > 0
-    assert "face" in kinds                                                # it looked on arrival
+    assert bed in goals and goals[-1] != bed                              # pursued, then given up
+    assert store.rejected[bed] == 1 and store.conflicts[bed] > 0          # ... on arrival: rejected
     assert r.stopped and math.hypot(h.poses[-1][0] + 3.0, h.poses[-1][1] - 2.0) <= 1.15
     h = Harness(lookalike_script())                                       # the baseline: fooled
     assert h.run(compile_file("trees/ablation/non_executive.yaml")).stopped

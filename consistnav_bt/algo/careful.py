@@ -21,6 +21,8 @@ fused tracks with a decaying confidence (:class:`TrackStore`)
       is now and then called "armchair" may be an armchair. Other labels (a table beside a
       chair) are no evidence either way (:func:`evidence_kind`).
 
+    A detection without a world position (no depth fix: up close) counts for the committed
+    goal when the goal is in view and the box spans its image column (:func:`place_on_goal`).
     Counts move at most once per track per frame (``hits``: frames labelled the target,
     ``conflicts``: frames labelled a look-alike), and the ITM score of each hit frame is
     averaged (``itm_mean``).
@@ -34,7 +36,9 @@ the stop rule (:func:`stop_rule`)
     frames than a look-alike, its mean ITM is at least ``itm_threshold``, and it was
     re-detected as the target since the agent arrived.
 re-detection on arrival (:func:`arrival_step`)
-    At the approach point the agent turns to look at the track for up to ``look_steps``
+    The goal must be seen again as the target *on arrival*: once the agent is within
+    ``arrive_radius`` of the approach point (the final approach, object near and ahead) or
+    at it. At the approach point the agent turns to look at the track for up to ``look_steps``
     frames; if the stop rule does not hold by then, or the goal is given up meanwhile
     (:func:`settle_goal`: its confidence fell below ``keep_conf``, or another track beats it),
     the track is rejected for the rest of the episode (never a goal again; its detections
@@ -431,22 +435,28 @@ def stop_rule(hits: int, conflicts: int, itm_mean: float, within: bool, redetect
 GO, STOP_HERE, LOOK, REJECT = "go", "stop", "look", "reject"
 
 
-def arrival_step(store: TrackStore, t: int, within: bool, look_steps: int, n_frames: int,
-                 itm_threshold: float) -> str:
+def arrival_step(store: TrackStore, t: int, distance: float, r_stop: float, arrive_radius: float,
+                 look_steps: int, n_frames: int, itm_threshold: float) -> str:
     """Re-detection on arrival for the committed goal at step ``t`` (module docstring).
 
-    ``within``: the agent is within the success distance of the approach point. The first
-    such step starts the look (``look_start = t``); each step at the goal counts one look
-    frame (once per step). :data:`STOP_HERE` when :func:`stop_rule` holds with
-    ``redetected`` = a target frame on the track since the look started; :data:`REJECT`
-    (and the track is rejected) after ``look_steps`` look frames without;
-    :data:`LOOK` meanwhile; :data:`GO` when not at the goal (or no goal).
+    ``distance``: the agent's planner distance to the goal's approach point. Arrival starts
+    the first step it is within ``arrive_radius`` (``look_start = t``): from then on a
+    target frame on the track is a *re-detection* - on the final approach, where the object
+    is near and in front, or at the goal (the approach point of a large object may be too
+    close for the depth camera to place anything). Each step within ``r_stop`` (the success
+    distance) counts one look frame (once per step). :data:`STOP_HERE` when
+    :func:`stop_rule` holds; :data:`REJECT` (and the track is rejected) after
+    ``look_steps`` look frames without; :data:`LOOK` meanwhile; :data:`GO` when not at the
+    goal (or no goal).
     """
     i = store.committed
-    if i < 0 or not within:
+    if i < 0 or not distance <= max(arrive_radius, r_stop):
         return GO
     if store.look_track != i:
         store.look_track, store.look_start, store.look_frames, store.look_step = i, t, 0, -1
+        store.snapshot_revision += 1
+    if not distance <= r_stop:
+        return GO
     if store.look_step != t:
         store.look_frames += 1
         store.look_step = t
@@ -465,15 +475,15 @@ def settle_goal(store: TrackStore, tau_conf: float, min_frames: int, keep_conf: 
                 switch_margin: float) -> int:
     """Choose the goal (:func:`choose_goal`) and commit to it; returns it (-1: none).
 
-    A goal given up *while the agent was looking at it on arrival* (its confidence fell
-    below ``keep_conf``, or another track now beats it: seen as a look-alike, or not seen,
-    from up close) is rejected, not merely dropped - otherwise it could become the goal
+    A goal given up *on arrival* (after :func:`arrival_step` started the arrival: its
+    confidence fell below ``keep_conf``, or another track now beats it - seen as a
+    look-alike, or not seen, from up close) is rejected, not merely dropped - otherwise it could become the goal
     again as soon as it is seen as the target from afar.
     """
     i = store.committed
     choice = choose_goal(store.conf, store.hits, store.rejected, i, tau_conf, min_frames,
                          keep_conf, switch_margin)
-    if choice != i and i >= 0 and store.look_track == i and store.look_frames > 0:
+    if choice != i and i >= 0 and store.look_track == i:
         store.reject(i)
         choice = choose_goal(store.conf, store.hits, store.rejected, -1, tau_conf, min_frames,
                              keep_conf, switch_margin)

@@ -10,7 +10,8 @@
 #   - CarefulGoalSubgoal: head for the most confident track (kept while confident: no dithering);
 #   - CarefulArrival: at the approach point, look at the goal; STOP only after n_frames target
 #     frames (the target label in the majority), mean ITM >= itm_threshold and a re-detection
-#     since arriving; after look_steps frames without, reject the track and explore again.
+#     on arrival (within arrive_radius of the approach point, or at it); after look_steps
+#     frames there without, reject the track and explore again.
 #
 # Its few thresholds are the params below (override with --set NAME=VALUE).
 #   consistnav-bt validate trees/peers/careful.yaml
@@ -26,6 +27,7 @@ params:
   tau_conf: 0.5         # a track this confident and seen in min_frames frames is a goal (the baseline's values)
   min_frames: 2
   n_frames: 4           # stop only after the goal was labelled the target in >= 4 frames (and in the majority)
+  arrive_radius: 0.75   # arrival starts this close to the approach point (m): target frames from then on re-detect
   look_steps: 8         # look frames at the goal for a re-detection before it is rejected
   r_stop: 0.28          # at the goal within this planner distance of the approach point (m), the baseline's
   scan_turns: 12
@@ -53,6 +55,6 @@ root:
                         - FrontierSubgoal
                         - RecoverySubgoal      # no frontier left: wander
                   - PlanAction
-                  - CarefulArrival: {r_stop: $r_stop, look_steps: $look_steps, n_frames: $n_frames,
-                                     itm_threshold: $itm_threshold}
+                  - CarefulArrival: {r_stop: $r_stop, arrive_radius: $arrive_radius, look_steps: $look_steps,
+                                     n_frames: $n_frames, itm_threshold: $itm_threshold}
       - EmitAction
