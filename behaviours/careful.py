@@ -98,8 +98,8 @@ class CarefulGoalSubgoal(Leaf):
 
     The goal is the most confident track with ``conf >= tau_conf``, seen in ``min_frames``
     frames and not rejected; a committed goal is kept while ``conf >= keep_conf`` unless
-    another beats it by ``switch_margin``; a goal given up on arrival (CarefulArrival) is
-    rejected. The approach point is the nearest free point
+    another beats it by ``switch_margin``; a goal given up while the agent looks at it at
+    its approach point (CarefulArrival) is rejected. The approach point is the nearest free point
     ``dock_r_min``-``dock_r_max`` from the track (the baseline's rule, widened if none is
     free), chosen again when the track moved more than ``dock_refresh`` or the point became
     unreachable, never while looking at the goal on arrival.
@@ -170,12 +170,12 @@ class CarefulArrival(Leaf):
     Usage in YAML::
 
         - PlanAction
-        - CarefulArrival: {r_stop: 0.28, arrive_radius: 0.75, look_steps: 8, n_frames: 4, itm_threshold: 0.2}
+        - CarefulArrival: {r_stop: 0.28, arrive_radius: 0.5, look_steps: 8, n_frames: 4, itm_threshold: 0.2}
     """
 
     PARAMS = {
         "r_stop": Param(float, 0.28, "at the goal within this planner distance of its approach point (m)", range=(0.0, 5.0)),
-        "arrive_radius": Param(float, 0.75, "arrival starts within this planner distance of the approach point (m): target frames from then on are re-detections", range=(0.0, 10.0)),
+        "arrive_radius": Param(float, 0.5, "arrival starts within this planner distance of the approach point (m): target frames from then on are re-detections", range=(0.0, 10.0)),
         "look_steps": Param(int, 8, "look frames at the goal before it is rejected", range=(1, 500)),
         "n_frames": Param(int, 4, "the goal must have been labelled the target in at least this many frames", range=(1, 1000)),
         "itm_threshold": Param(float, 0.2, "the goal's mean ITM over its target frames must be at least this", range=(0.0, 1.0)),

@@ -194,7 +194,7 @@ def test_arrival_rejects_the_goal_after_look_steps_without_a_redetection():
     assert choose_goal(store.conf, store.hits, store.rejected, -1, 0.5, 2, 0.25, 0.2) == -1
 
 
-def test_a_goal_given_up_on_arrival_is_rejected_and_one_given_up_on_the_way_is_not():
+def test_a_goal_given_up_while_looking_at_it_is_rejected_and_one_given_up_on_the_way_is_not():
     store = arrived_store()
     store.update(*one((3.0, 0.0)), t=4)
     store.update(*one((3.0, 0.0)), t=5)                                   # a second track, 1
@@ -203,9 +203,15 @@ def test_a_goal_given_up_on_arrival_is_rejected_and_one_given_up_on_the_way_is_n
     assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 1 and store.rejected[0] == 0
     store.conf[0] = 0.99
     assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 1            # kept: 0.99 - 0.96 < 0.2
-    arrival_step(store, 6, 0.6, 0.28, 1.0, 8, 4, 0.2)                     # arriving at 1
-    assert store.look_frames == 0
-    store.conf[1] = 0.2                                                   # lost on arrival
+    arrival_step(store, 6, 0.6, 0.28, 1.0, 8, 4, 0.2)                     # arriving at 1 ...
+    store.conf[1] = 0.2                                                   # ... lost on the final approach
+    assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 0 and store.rejected.tolist() == [0, 0]
+    store.conf[1], store.conf[0] = 0.99, 0.7                              # 1 beats 0 by > 0.2
+    careful.settle_goal(store, 0.5, 2, 0.25, 0.2)
+    assert store.committed == 1
+    arrival_step(store, 7, 0.1, 0.28, 1.0, 8, 4, 0.2)                     # at 1, looking
+    assert store.look_frames == 1
+    store.conf[1] = 0.2                                                   # lost while looking
     assert careful.settle_goal(store, 0.5, 2, 0.25, 0.2) == 0 and store.rejected.tolist() == [0, 1]
 
 
@@ -260,8 +266,8 @@ def test_the_careful_tree_stops_at_a_plain_target(tree):
     assert 0.2 <= math.hypot(h.poses[-1][0] - 3.0, h.poses[-1][1] - 2.0) <= 1.15
 
 
-def lookalike_script(near_range=1.7):
-    # a bed labelled "sofa" from afar (recognised as a bed only on arrival: within 1.7 m, the
+def lookalike_script(near_range=1.4):
+    # a bed labelled "sofa" from afar (recognised as a bed only on arrival: within 1.4 m, the
     # approach point 0.5-0.85 m from it plus arrive_radius), and a true sofa farther away;
     # both seen only in the field of view
     return Script(target="sofa", seed=2, frontiers=[(8.0, 0.0)], objects=[
@@ -270,14 +276,14 @@ def lookalike_script(near_range=1.7):
         ScriptedObject((-3.0, 2.0), "sofa", score=0.6, itm=0.3, p_detect=0.7, fov_only=True)])
 
 
-def test_a_lookalike_recognised_on_arrival_is_rejected_and_the_true_target_found(tree):
+def test_a_lookalike_recognised_on_arrival_is_given_up_and_the_true_target_found(tree):
     goals = []
     h = Harness(lookalike_script())
     r = h.run(tree, on_tick=lambda step, store: goals.append(store.get("/plan/goal_object")))
     store = blackboard.storage()["/memory/careful"]
     bed = careful.associate(store.xy, (2.5, 0.5), 0.75)
     assert bed in goals and goals[-1] != bed                              # pursued, then given up
-    assert store.rejected[bed] == 1 and store.conflicts[bed] > 0          # ... on arrival: rejected
+    assert store.conflicts[bed] >= 2                                      # ... once seen as a bed
     assert r.stopped and math.hypot(h.poses[-1][0] + 3.0, h.poses[-1][1] - 2.0) <= 1.15
     h = Harness(lookalike_script())                                       # the baseline: fooled
     assert h.run(compile_file("trees/ablation/non_executive.yaml")).stopped

@@ -475,15 +475,17 @@ def settle_goal(store: TrackStore, tau_conf: float, min_frames: int, keep_conf: 
                 switch_margin: float) -> int:
     """Choose the goal (:func:`choose_goal`) and commit to it; returns it (-1: none).
 
-    A goal given up *on arrival* (after :func:`arrival_step` started the arrival: its
-    confidence fell below ``keep_conf``, or another track now beats it - seen as a
-    look-alike, or not seen, from up close) is rejected, not merely dropped - otherwise it could become the goal
-    again as soon as it is seen as the target from afar.
+    A goal given up *while the agent looks at it at its approach point* (its confidence
+    fell below ``keep_conf``, or another track now beats it - seen as a look-alike, or not
+    seen, from up close) is rejected, not merely dropped: otherwise it could become the
+    goal again as soon as it is seen as the target from afar. One given up on the way
+    (before the first look frame) is only dropped: a few unlucky frames on the approach
+    must not lose the target for the episode.
     """
     i = store.committed
     choice = choose_goal(store.conf, store.hits, store.rejected, i, tau_conf, min_frames,
                          keep_conf, switch_margin)
-    if choice != i and i >= 0 and store.look_track == i:
+    if choice != i and i >= 0 and store.look_track == i and store.look_frames > 0:
         store.reject(i)
         choice = choose_goal(store.conf, store.hits, store.rejected, -1, tau_conf, min_frames,
                              keep_conf, switch_margin)

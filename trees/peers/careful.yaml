@@ -27,7 +27,7 @@ params:
   tau_conf: 0.5         # a track this confident and seen in min_frames frames is a goal (the baseline's values)
   min_frames: 2
   n_frames: 4           # stop only after the goal was labelled the target in >= 4 frames (and in the majority)
-  arrive_radius: 0.75   # arrival starts this close to the approach point (m): target frames from then on re-detect
+  arrive_radius: 0.5    # arrival starts this close to the approach point (m): target frames from then on re-detect
   look_steps: 8         # look frames at the goal for a re-detection before it is rejected
   r_stop: 0.28          # at the goal within this planner distance of the approach point (m), the baseline's
   scan_turns: 12
