@@ -93,8 +93,10 @@ class UpdateCarefulTracks(Leaf):
 
 
 class CarefulGoalSubgoal(Leaf):
-    """Head for the goal track: ``/plan/subgoal`` = its approach point (kind ``approach``),
-    ``/plan/goal_object`` = its id. FAILURE when no track qualifies (explore instead).
+    """Head for the most confident track: its approach point, or FAILURE (explore instead).
+
+    Writes ``/plan/subgoal`` = the goal track's approach point (kind ``approach``) and
+    ``/plan/goal_object`` = its id (-1 when FAILURE).
 
     The goal is the most confident track with ``conf >= tau_conf``, seen in ``min_frames``
     frames and not rejected; a committed goal is kept while ``conf >= keep_conf`` unless
@@ -153,24 +155,24 @@ class CarefulGoalSubgoal(Leaf):
 
 
 class CarefulArrival(Leaf):
-    """At the goal's approach point: look at the goal, STOP once it is re-detected and the
-    stop rule holds, reject it after ``look_steps`` frames without. SUCCESS always (after
-    PlanAction, whose proposal it replaces at the goal).
+    """At the goal: look at it, STOP once re-detected and the stop rule holds, else reject it.
+
+    After PlanAction, whose proposal it replaces at the goal; SUCCESS always.
 
     Arrival starts when the agent comes within ``arrive_radius`` (planner distance) of the
     approach point of ``/plan/goal_object``; within ``r_stop`` each step is a look frame:
     STOP when the track was labelled the target in ``n_frames`` frames and in more frames
     than a look-alike, its mean ITM is at least ``itm_threshold``, and it was re-detected
-    as the target since arrival started; otherwise the agent
-    turns towards the track's centre (LEFT or RIGHT, so it stays in view; ``/plan/subgoal_kind``
-    ``face``). After ``look_steps`` look frames without a STOP the track is rejected for the
-    episode and the next tick explores (or heads for the next track). Farther away it
-    changes nothing.
+    as the target since arrival started; otherwise the agent turns towards the track's
+    centre (LEFT or RIGHT, so it stays in view; ``/plan/subgoal_kind`` ``face``). After
+    ``look_steps`` look frames without a STOP the track is rejected for the episode and the
+    next tick explores (or heads for the next track). Farther away it changes nothing.
 
     Usage in YAML::
 
         - PlanAction
-        - CarefulArrival: {r_stop: 0.28, arrive_radius: 0.5, look_steps: 8, n_frames: 4, itm_threshold: 0.2}
+        - CarefulArrival: {r_stop: 0.28, arrive_radius: 0.5, look_steps: 8, n_frames: 4,
+                           itm_threshold: 0.2}
     """
 
     PARAMS = {
