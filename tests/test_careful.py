@@ -344,4 +344,5 @@ def test_the_careful_tree_runs_the_smoke_trial(tmp_path):
                  "--no-progress"]) == 0
     records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert len(records) == 2 and all(r["error"] is None for r in records)
-    assert all(r["tree"] == "careful" for r in records)
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["tree"], summary["suite"], summary["episodes"], summary["errors"]) == ("careful", "smoke", 2, 0)
