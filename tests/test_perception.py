@@ -20,7 +20,8 @@ CAM = CameraSpec()
 def _quiet(**kw) -> NoiseModel:
     """A noise model with nothing random except what the test sets."""
     base = dict(miss_rate=0.0, near_range=3.0, far_miss=0.0, occlusion_miss=0.0, truncation_miss=0.0, confusion_rate=0.0,
-                false_positive_rate=0.0, score_noise=0.0, itm_noise=0.0)
+                false_positive_rate=0.0, score_noise=0.0, itm_noise=0.0,
+                correlation=0.0, itm_instance_noise=0.0, fp_anchors_per_room=0.0)
     base.update(kw)
     return NoiseModel(**base)
 

@@ -23,7 +23,8 @@ SOFA = (3, (0.0, 0.0), (0.7, 0.7, 0.7), 0.0)  # a look-alike-group object at the
 def _quiet(**kw) -> NoiseModel:
     """A noise model with nothing random except what the test sets."""
     base = dict(miss_rate=0.0, near_range=3.0, far_miss=0.0, occlusion_miss=0.0, truncation_miss=0.0,
-                confusion_rate=0.0, false_positive_rate=0.0, score_noise=0.0, itm_noise=0.0)
+                confusion_rate=0.0, false_positive_rate=0.0, score_noise=0.0, itm_noise=0.0,
+                correlation=0.0, itm_instance_noise=0.0, fp_anchors_per_room=0.0)
     base.update(kw)
     return NoiseModel(**base)
 
@@ -103,8 +104,8 @@ def test_different_seeds_give_different_persistent_labels():
 def test_correlation_0_is_the_independent_model_draw_for_draw():
     obs = observation([SOFA, (4, (0.0, 1.0), (0.5, 0.5, 0.9), 0.0)], (-2.2, 0.3, 0.0), CAM)
     table = {3: "sofa", 4: "armchair"}
-    old = SimulatedDetector(table, NoiseModel(false_positive_rate=0.2), seed=11)
-    new = SimulatedDetector(table, NoiseModel(false_positive_rate=0.2, correlation=0.0, view_sectors=3,
+    old = SimulatedDetector(table, NoiseModel.independent(false_positive_rate=0.2), seed=11)
+    new = SimulatedDetector(table, NoiseModel.independent(false_positive_rate=0.2, correlation=0.0, view_sectors=3,
                                               fp_anchor_fire=1.0), seed=11, layout=SceneLayout(
         centres={3: (0.0, 0.0), 4: (0.0, 1.0)}, rooms=((-4.0, -3.0, 3.0, 3.0),)))
     for _ in range(300):
@@ -130,7 +131,7 @@ def test_the_model_off_gives_the_old_detectors_frames(knobs, layout):
     boxes = [SOFA, (4, (0.0, 1.0), (0.5, 0.5, 0.9), 0.0), (5, (0.5, -1.0), (0.6, 0.4, 1.0), 0.3)]
     obs = [observation(boxes, (-2.2 - 0.1 * k, 0.3 * (k % 3), 0.05 * k), CAM) for k in range(6)]
     det = SimulatedDetector({3: "sofa", 4: "armchair", 5: "tv_monitor"},
-                            NoiseModel(false_positive_rate=0.3, **knobs), seed=17, layout=layout)
+                            NoiseModel.independent(false_positive_rate=0.3, **knobs), seed=17, layout=layout)
     h = hashlib.sha256()
     for i in range(120):
         for d in det.detect(obs[i % 6], CAM, "sofa"):
@@ -378,7 +379,11 @@ def test_a_suites_bad_view_consistent_knob_is_one_positioned_line():
         "s.yaml:5:46: error[bad-suite]: perception.view_sectors: expected a whole number, got 2.5"]
 
 
-def test_defaults_are_off():
+def test_defaults_are_the_calibrated_view_consistent_model_and_independent_is_the_old_one():
     nm = NoiseModel()
-    assert (nm.correlation, nm.itm_instance_noise, nm.fp_anchors_per_room) == (0.0, 0.0, 0.0)
-    assert not nm.view_consistent and NoiseModel(fp_anchors_per_room=0.5).view_consistent
+    assert (nm.correlation, nm.itm_instance_noise, nm.fp_anchors_per_room) == (0.85, 0.06, 0.4)
+    assert (nm.itm_noise, nm.false_positive_rate) == (0.04, 0.01) and nm.view_consistent
+    old = NoiseModel.independent()
+    assert (old.correlation, old.itm_instance_noise, old.fp_anchors_per_room) == (0.0, 0.0, 0.0)
+    assert (old.itm_noise, old.false_positive_rate) == (0.07, 0.05) and not old.view_consistent
+    assert NoiseModel.independent(fp_anchors_per_room=0.5).view_consistent

@@ -257,6 +257,11 @@ def _confusion_problems(confusions: Any) -> list[Problem]:
     return out
 
 
+#: The first release's perception: every error drawn afresh per frame (suite ``val_independent``).
+INDEPENDENT: dict[str, float] = {"correlation": 0.0, "itm_instance_noise": 0.0, "fp_anchors_per_room": 0.0,
+                                 "itm_noise": 0.07, "false_positive_rate": 0.05}
+
+
 @dataclass(frozen=True)
 class NoiseModel:
     """The knobs of the simulated detector (see the module docstring for the formulas).
@@ -284,22 +289,30 @@ class NoiseModel:
       [0.9]: sofa/bed/armchair/bench, tv_monitor/picture, plant/decor_plant are the classic
       open-vocabulary confusions, common per frame and *as confident as* a correct label
       (the detector has no notion that it is guessing).
-    - ``false_positive_rate`` 0.05 [0.03] per frame, scores 0.25-0.70 [0.25-0.55]: sporadic
+    - ``false_positive_rate`` 0.05 [0.03] per frame in the independent model (0.01 in the
+      view-consistent default), scores 0.25-0.70 [0.25-0.55]: sporadic
       hallucinations of the prompted category, a share of them confident enough to pass a
       0.5 threshold (ApexNav reproducers lose about 30% of episodes to false positives).
     - ``score_max`` 0.9, ``score_decay`` 0.12 per metre, ``score_noise`` 0.10 [0.08]:
       confidence falls with distance and jitters frame to frame.
-    - ITM 0.32 / 0.24 [0.20] / 0.06 (target / look-alike / other) with noise 0.07 [0.06]:
+    - ITM 0.32 / 0.24 [0.20] / 0.06 (target / look-alike / other) with noise 0.07 [0.06]
+      (independent model; 0.04 per frame plus the 0.06 per-instance offset by default):
       the true target matches the prompt best, but BLIP-2 ITM separates a look-alike only
       weakly (about one noise standard deviation); anything else scores low.
 
     ``confusions`` overrides rows of the confusion matrix: ``{true: {label: p, ...}}``; a
     row's probabilities must sum to at most 1 (the rest keeps the true label).
 
-    The view-consistent knobs (``correlation``, ``itm_instance_noise``,
-    ``fp_anchors_per_room``) are 0, i.e. off, until they are calibrated; with them off the
-    detector is the independent model above, draw for draw (the golden records hold). Their
-    shape knobs have first guesses: 8 view sectors (45 degrees, the side an object is seen
+    **The view-consistent model is the default** (calibrated 2026-12-18 with the
+    non-executive baseline only, on ``val``, to DESIGN.md's window; the iterations are in
+    docs/results.md): ``correlation`` 0.85 (a label is the persistent one of the instance's
+    view sector and distance band in 85% of frames), ``itm_instance_noise`` 0.06 (a
+    per-instance ITM offset, about the target/look-alike gap), with per-frame ``itm_noise``
+    lowered to 0.04 and sporadic ``false_positive_rate`` lowered to 0.01, since most false
+    positives are now the persistent anchors (``fp_anchors_per_room`` 0.4). The first
+    release's independent model is ``correlation: 0, itm_instance_noise: 0,
+    fp_anchors_per_room: 0, itm_noise: 0.07, false_positive_rate: 0.05`` (the suite
+    ``val_independent``), draw for draw. The shape knobs have first guesses: 8 view sectors (45 degrees, the side an object is seen
     from) and 1 m distance bands (a detector's view of an object changes with its size in the
     image); anchors fire from a 90-degree cone, up to 3.5 m, in 60% of the frames they are in
     view, as a 0.5 m box (a rug, a poster, a patch of wall).
@@ -320,7 +333,7 @@ class NoiseModel:
     confusion_rate: float = 0.35
     confusion_score: float = 1.0
     confusions: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
-    false_positive_rate: float = 0.05
+    false_positive_rate: float = 0.01
     fp_score_min: float = 0.25
     fp_score_max: float = 0.70
     score_max: float = 0.9
@@ -331,18 +344,23 @@ class NoiseModel:
     itm_target: float = 0.32
     itm_lookalike: float = 0.24
     itm_other: float = 0.06
-    itm_noise: float = 0.07
+    itm_noise: float = 0.04
     frame_itm_background: float = 0.05
-    correlation: float = 0.0
+    correlation: float = 0.85
     view_sectors: int = 8
     distance_band_m: float = 1.0
-    itm_instance_noise: float = 0.0
-    fp_anchors_per_room: float = 0.0
+    itm_instance_noise: float = 0.06
+    fp_anchors_per_room: float = 0.4
     fp_anchor_fov_deg: float = 90.0
     fp_anchor_range: float = 3.5
     fp_anchor_fire: float = 0.6
     fp_anchor_size: float = 0.5
     detector: str = "simulated"
+
+    @classmethod
+    def independent(cls, **overrides) -> "NoiseModel":
+        """The first release's independent per-frame model (:data:`INDEPENDENT`), with ``overrides``."""
+        return cls(**{**INDEPENDENT, **overrides})
 
     def __post_init__(self):
         problem = self.problem()
