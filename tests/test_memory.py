@@ -267,8 +267,21 @@ def test_snapshot_is_a_small_table_by_priority():
 
 
 def test_observations_from_detections():
-    dets = [Detection("chair", 0.8, (0, 0, 1, 1), itm=0.3, position=np.array([1.0, 2.0])),
-            Detection("sofa", 0.5, (0, 0, 1, 1), itm=0.1, position=np.array([3.0, 2.0])),
-            Detection("chair", 0.9, (0, 0, 1, 1), itm=0.3, position=None)]
-    pos, tgt, sc, itm = observations(dets, "chair")
+    dets = [Detection("sofa", 0.8, (0, 0, 1, 1), itm=0.3, position=np.array([1.0, 2.0])),
+            Detection("armchair", 0.5, (0, 0, 1, 1), itm=0.1, position=np.array([3.0, 2.0])),
+            Detection("sofa", 0.9, (0, 0, 1, 1), itm=0.3, position=None)]
+    pos, tgt, sc, itm = observations(dets, "sofa")
     assert pos.shape == (2, 2) and list(tgt) == [True, False] and list(sc) == [0.8, 0.5]
+
+
+def test_observations_keep_only_the_targets_lookalike_group():
+    # evidence about a chair hypothesis comes from "chair" only (chair has no look-alikes); a
+    # table, a sofa or a cabinet beside it says nothing about it. For a sofa, the other
+    # members of its group (bed, armchair, bench) count against it; a table never does.
+    dets = [Detection(c, 0.8, (0, 0, 1, 1), itm=0.2, position=np.array([float(k), 0.0]))
+            for k, c in enumerate(("chair", "table", "sofa", "bed", "cabinet", "armchair"))]
+    pos, tgt, _, _ = observations(dets, "chair")
+    assert pos[:, 0].tolist() == [0.0] and tgt.tolist() == [True]
+    pos, tgt, _, _ = observations(dets, "sofa")
+    assert pos[:, 0].tolist() == [2.0, 3.0, 5.0] and tgt.tolist() == [True, False, False]
+    assert len(observations(dets, "toilet")[0]) == 0

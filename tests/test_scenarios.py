@@ -240,3 +240,36 @@ HALF_HFOV_DEG = 39.5
 def _heading_error(pose, xy):
     a = math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - pose[2]
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+# -- what counts as evidence about a candidate -----------------------------------------------
+
+def table_beside_chair_script(seed):
+    # a flickering chair with a table 0.5 m beside it that the detector labels "table" every
+    # frame: the table's detections fall within r_m of the chair's candidate
+    return Script(target="chair", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((3.0, 1.5), "chair", p_detect=0.4, score=0.6, itm=0.3),
+        ScriptedObject((3.5, 1.5), "table", p_detect=0.9, score=0.8, itm=0.05)])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_an_unrelated_label_beside_the_target_is_no_evidence_against_it(trees, seed):
+    """Only the target's look-alike group (consistnav_bt.task.LOOKALIKE_GROUPS) speaks about
+    a candidate: a table beside the chair is not a vote against the chair, so the chair's
+    candidate stays viable, is verified and the agent stops at it."""
+    r = Harness(table_beside_chair_script(seed)).run(trees["full"])
+    mem = blackboard.storage()["/memory/pcm"]
+    chair = int(((mem.mu - [3.0, 1.5]) ** 2).sum(axis=1).argmin())
+    assert mem.m_minus[chair] == 0                      # the table's frames did not count
+    assert r.stopped and r.final_state == "SUCCESS"
+
+
+def test_a_lookalike_label_still_counts_against_the_candidate(trees):
+    # a bed labelled "bed" (a look-alike of the target sofa) at the sofa's place: evidence
+    # against the sofa hypothesis, as eq. (belief_update) with y = 0
+    script = Script(target="sofa", seed=1, max_steps=60, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((3.0, 1.5), "sofa", p_detect=0.4, score=0.6, itm=0.3),
+        ScriptedObject((3.3, 1.5), "bed", p_detect=0.9, score=0.8, itm=0.2)])
+    Harness(script).run(trees["full"])
+    mem = blackboard.storage()["/memory/pcm"]
+    assert mem.m_minus.max() > 0

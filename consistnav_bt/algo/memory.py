@@ -22,10 +22,14 @@ How an observation counts (the paper leaves the encoding of ``y_t`` open):
   centre by eq. (position_update), raises ``c_hat`` by eq. (belief_update), increments
   ``m_plus`` and folds its ITM score into ``iota_bar`` (running mean over target
   observations).
-* a **non-target observation** is a detection of any other category (a look-alike label,
-  typically) with ``score >= min_score``. If it lies within ``r_m`` of a candidate it counts
-  against the nearest one: ``m_minus`` += 1 and eq. (belief_update) with ``y_t = 0``
-  (``c_hat -= 0.12 alpha``). It never moves a centre and never founds a candidate.
+* a **non-target observation** is a detection of a *look-alike* of the target: a category
+  of the target's group in :data:`consistnav_bt.task.LOOKALIKE_GROUPS` other than the target
+  itself (a "bed" when the target is sofa), with ``score >= min_score``. If it lies within
+  ``r_m`` of a candidate it counts against the nearest one: ``m_minus`` += 1 and eq.
+  (belief_update) with ``y_t = 0`` (``c_hat -= 0.12 alpha``). It never moves a centre and
+  never founds a candidate. Any other label says nothing about a target hypothesis - a
+  table beside a chair is a table, not a vote against the chair - and is dropped by
+  :func:`observations` before the memory sees it.
 * counts and belief move **at most once per candidate per step** (the highest-scored
   observation of the step wins; further ones of the same step only smooth the position),
   so ``m_plus`` counts frames, not boxes.
@@ -55,6 +59,7 @@ from consistnav_bt.algo.belief import (  # noqa: F401 (the equations, re-exporte
     NEGATIVE_RATE, TIER_HIGH, TIER_HIGH_AT, TIER_LOW, TIER_MEDIUM, TIER_MEDIUM_AT, TIER_NAMES,
     belief_update, confidence_tier, consistency_score, failure_penalty, negative_update,
     position_update)
+from consistnav_bt.task import lookalike_group
 
 # --------------------------------------------------------------------------------------
 # Configuration
@@ -541,15 +546,28 @@ class CandidateMemory:
 
 
 def observations(detections, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """This step's detections as the arrays :meth:`CandidateMemory.update` takes.
+    """This step's evidence about ``target`` as the arrays :meth:`CandidateMemory.update` takes.
 
-    Detections without a world ``position`` (not projected) are skipped. Returns
-    ``(positions (K, 2), is_target (K,), scores (K,), itm (K,))``.
+    Only the target's look-alike group (:func:`consistnav_bt.task.lookalike_group`, the
+    target included) speaks about a target hypothesis: a detection of the target is
+    evidence for the candidate it joins, a detection of one of its look-alikes (what the
+    object may really be) evidence against it; every other label (a table beside the chair,
+    the cabinet behind the bed) is dropped. Detections without a world ``position`` (not
+    projected) are skipped too. Returns ``(positions (K, 2), is_target (K,), scores (K,),
+    itm (K,))``.
+
+    >>> from consistnav_bt.interfaces import Detection
+    >>> dets = [Detection("sofa", 0.8, (0, 0, 1, 1), position=np.array([1.0, 0.0])),
+    ...         Detection("bed", 0.7, (0, 0, 1, 1), position=np.array([1.2, 0.0])),
+    ...         Detection("table", 0.9, (0, 0, 1, 1), position=np.array([1.4, 0.0]))]
+    >>> observations(dets, "sofa")[1].tolist()          # the table says nothing about a sofa
+    [True, False]
     """
+    group = lookalike_group(target)
     pos, tgt, sc, it = [], [], [], []
     for det in detections or ():
         p = det.position
-        if p is None:
+        if p is None or det.category not in group:
             continue
         pos.append((float(p[0]), float(p[1])))
         tgt.append(det.category == target)
