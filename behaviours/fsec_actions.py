@@ -9,9 +9,13 @@ Every leaf reads and writes only the keys it declares (READS / WRITES).
 
 from __future__ import annotations
 
+import math
+
 from py_trees.common import Status
 
-from consistnav_bt.leaves import ExecutiveLeaf, Leaf
+from consistnav_bt.algo import executive as fsec
+from consistnav_bt.algo.stability import view_point
+from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 
@@ -49,6 +53,65 @@ class BeginVerification(ExecutiveLeaf):
         if mem is None or not 0 <= i < len(mem):
             return NO
         mem.reset_window(i)
+        return OK
+
+
+class NextVerifyView(ExecutiveLeaf):
+    """VERIFY from several sides: move on to another viewpoint around i*.
+
+    When the current view is over without the gate passing (``VerifyViewDone``), a view is
+    left (fewer than ``views`` used) and the docking point has been reached (``d_best <=
+    r_stop``, the gate's distance term), choose the next viewpoint with
+    :func:`stability.view_point`: a free, reachable point ``view_r_min..view_r_max`` from the
+    candidate's centre mu whose bearing from mu differs by at least ``view_change_deg`` from
+    every view so far (the docking point is view 0) - the nearest such point to the agent.
+    VERIFY's subgoal becomes that point; there the agent holds and faces mu again
+    (``FaceCandidateAtDock``) while the verification window keeps filling. A candidate
+    confirmed from the new side passes the gate, and FINAL_APPROACH drives back to its
+    docking point to stop. FAILURE when no view is left or no side is free, so the next
+    edge (the verify timeout) fails the candidate. Counts ``/exec/counters["views"]``.
+
+    The ring is farther out than the docking ring (0.5-0.85 m) on purpose: right beside a
+    chair the depth camera (0.5 m minimum) does not see it at all.
+
+    Usage in YAML::
+
+        - sequence: [VerifyViewDone: {looks: 8, budget: 30},
+                     NextVerifyView: {views: 3, view_change_deg: 90}]
+    """
+
+    PARAMS = {
+        "views": Param(int, 3, "viewpoints VERIFY uses per commitment, the docking point included", range=(1, 36)),
+        "view_change_deg": Param(float, 90.0, "the next viewpoint's bearing from the candidate differs from every earlier one by at least this (deg)", range=(0.0, 180.0)),
+        "view_r_min": Param(float, 0.9, "viewpoints lie at least this far from the candidate's centre (m)", range=(0.0, 5.0)),
+        "view_r_max": Param(float, 1.3, "viewpoints lie at most this far from the centre (m), widened if no side is free", range=(0.05, 10.0)),
+        "r_stop": Param(float, 0.28, "the docking point counts as reached when d_best is at most this (m); the tree passes r_stop", range=(0.0, 5.0)),
+        "lambda_f": Param(float, 2.0, "cost of a viewpoint in a failed region F_t (m)", range=(0.0, 100.0)),
+        "region_radius": Param(float, 0.4, "a point within this of a failed region's centre is in it (m)", range=(0.0, 5.0)),
+    }
+    READS = ("/memory/pcm", "/exec/active", "/exec/pursuit", "/obs/step", "/map/nav",
+             "/episode/stack", "/exec/failed_regions", "/exec/counters")
+    WRITES = ("/exec/counters",)
+
+    def update(self) -> Status:
+        mem, i, pursuit = self.memory(), self.read("/exec/active"), self.pursuit()
+        if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i:
+            return NO
+        if not fsec.another_view(pursuit.view, self.p.views, pursuit.d_best, self.p.r_stop):
+            self.feedback_message = f"no view left ({pursuit.view + 1} of {self.p.views} used, d_best {pursuit.d_best:.2f} m)"
+            return NO
+        found = view_point(self.nav_query(), mem.mu[i], self.p.view_r_min, self.p.view_r_max,
+                           pursuit.bearings, math.radians(self.p.view_change_deg),
+                           self.read("/exec/failed_regions"), self.p.lambda_f, self.p.region_radius)
+        if found is None:
+            self.feedback_message = "no free side left"
+            return NO
+        xy, bearing = found
+        pursuit.next_view(self.read("/obs/step"), xy, bearing)
+        counters = self.read("/exec/counters")
+        counters["views"] = counters.get("views", 0) + 1
+        self.write("/exec/counters", counters)
+        self.feedback_message = f"view {pursuit.view}: ({xy[0]:.2f}, {xy[1]:.2f}), {math.degrees(bearing):.0f} deg from mu"
         return OK
 
 

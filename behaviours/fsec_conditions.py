@@ -215,6 +215,39 @@ class VerifiedGate(ExecutiveLeaf):
         return OK if gate.passed else NO
 
 
+class VerifyViewDone(ExecutiveLeaf):
+    """VERIFY guard: the current verification view is over (:func:`executive.view_done`):
+    the agent has held at the viewpoint facing i* for ``looks`` steps, or ``budget`` steps
+    have passed since the view started.
+
+    Tried after the gate and before the timeout: with a view left, ``NextVerifyView`` moves
+    to another side of the candidate; without one, the candidate is failed.
+
+    Usage in YAML::
+
+        - sequence: [VerifyViewDone: {looks: 8, budget: 30}, NextVerifyView: {views: 3}]
+        - sequence: [VerifyViewDone: {looks: 8, budget: 30}, MarkActiveFailed,
+                     transition: {to: FAILOVER, reason: verify_timeout}]
+    """
+
+    PARAMS = {
+        "looks": Param(int, 8, "steps held at a viewpoint, facing the candidate, before the view is over", range=(1, 10000)),
+        "budget": Param(int, 30, "steps a view may take in all (reaching the viewpoint and looking)", range=(1, 100000)),
+    }
+    READS = ("/exec/pursuit", "/obs/step", "/exec/entered_step")
+
+    def update(self) -> Status:
+        pursuit, step = self.pursuit(), self.read("/obs/step")
+        entered = self.read("/exec/entered_step")
+        if pursuit.verify_entered != entered:          # the views of this VERIFY not begun yet
+            looked, started = 0, entered
+        else:
+            looked, started = pursuit.looked, pursuit.view_started
+        done = fsec.view_done(looked, self.p.looks, step - started, self.p.budget)
+        self.feedback_message = f"view {pursuit.view}: {looked}/{self.p.looks} looks, {step - started}/{self.p.budget} steps"
+        return OK if done else NO
+
+
 class Docked(ExecutiveLeaf):
     """FINAL_APPROACH -> SUCCESS guard: the agent is within ``r_dock`` (planner distance) of
     i*'s docking point now.

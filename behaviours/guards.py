@@ -28,10 +28,10 @@ from py_trees.common import Status
 
 from consistnav_bt.algo import states
 from consistnav_bt.algo.executive import Pursuit
-from consistnav_bt.algo.stability import (RecoveryState, SpinBudget, StallTracker, escape_subgoal,
-                                          heading_error, log_event, stall_response, stalled,
-                                          stop_outside_success, suppress_turn, translation_escape,
-                                          turn_toward)
+from consistnav_bt.algo.stability import (TURNS, RecoveryState, SpinBudget, StallTracker,
+                                          escape_subgoal, heading_error, log_event, stall_response,
+                                          stalled, stop_outside_success, suppress_turn,
+                                          translation_escape, turn_toward)
 from consistnav_bt.engine.blackboard import TRANSITION_KEYS_READ, TRANSITION_KEYS_WRITE
 from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.task import ACTIONS, FORWARD, LEFT, STOP
@@ -59,9 +59,14 @@ class AntiSpin(Leaf):
     ``start_step`` the budget is tracked but not enforced. (The initial 360-degree scan of
     ``trees/subtrees/initial_scan.yaml`` proposes its turns in a selector branch that skips
     PlanAction and the guards, so it needs no exemption.) Nor are the turns of
-    FaceCandidateAtDock (``/plan/subgoal_kind == "face"``: at the docking point in VERIFY or
-    FINAL_APPROACH the agent turns to keep the candidate in view, which is looking at it,
-    not spinning); the budget is still counted through them.
+    FaceCandidateAtDock (``/plan/subgoal_kind == "face"``: at a verification viewpoint the
+    agent turns to face the candidate and keep it in view, which is looking at it, not
+    spinning): such a turn is never suppressed and does not count against the budget
+    (``SpinBudget.exempt``); VERIFY bounds it instead, ``looks`` steps per viewpoint and
+    ``views`` viewpoints. (Until this was fixed, past B_spin a face turn became a FORWARD,
+    which against the candidate or a wall was blocked, so every later face turn became a
+    blocked FORWARD too and the agent spent the verify budget facing one way:
+    ``suppressed_face_turn`` on ``apartment-0102-e00`` and ``apartment-0118-e00`` of val.)
 
     Usage in YAML::
 
@@ -86,19 +91,9 @@ class AntiSpin(Leaf):
         pose = self.read("/obs/pose")
         b = spin.update(pose, self.p.delta_move)
         step = self.read("/obs/step")
-        if step < self.p.start_step:
-            return OK
         action = self.read("/plan/proposed_action")
-        if not suppress_turn(b, action, self.p.b_spin):
-            return OK
-        if self.read_or("/plan/subgoal_kind", None) == "face":
-            # At the docking point (FaceCandidateAtDock) the turns keep the candidate in view;
-            # past the budget a step towards it breaks the run of pure turns instead of the
-            # escape subgoal, which would drive away from the candidate being verified.
-            self.write("/plan/proposed_action", FORWARD)
-            spin.suppressed += 1
-            log_event(_events(self), step, "AntiSpin", "suppressed_face_turn", b_spin=b, was=action)
-            self.feedback_message = f"b_spin {b}: {action} -> FORWARD towards the candidate"
+        spin.exempt = action in TURNS and self.read_or("/plan/subgoal_kind", None) == "face"
+        if step < self.p.start_step or spin.exempt or not suppress_turn(b, action, self.p.b_spin):
             return OK
         new_action, goal = translation_escape(pose, self.nav_query(), self.p.margin)
         if new_action == FORWARD:
@@ -123,8 +118,11 @@ class StallDetector(Leaf):
       ``max_recoveries`` recoveries -> asks BoundedRecovery for an escape;
     * otherwise -> the candidate is marked failed (n, f, decay, failed region) -> FAILOVER.
 
-    At the docking point (``d_now <= r_stop``) in VERIFY or FINAL_APPROACH standing still is
-    expected and is not a stall; nor is anything while a recovery runs.
+    In VERIFY the distance that must improve is the one to the current verification
+    viewpoint (``/exec/pursuit.d_view``: the docking point, then the viewpoints VERIFY moves
+    to; a new viewpoint restarts the count). At the viewpoint (``d_view <= r_stop``) in
+    VERIFY, or the docking point in FINAL_APPROACH, standing still is expected and is not a
+    stall; nor is anything while a recovery runs.
 
     Usage in YAML::
 
@@ -158,11 +156,14 @@ class StallDetector(Leaf):
         pursuit = self.read_or("/exec/pursuit", None) or Pursuit()
         rec = self.read_or("/guard/recovery", None)
         d_now = pursuit.d_now if pursuit.candidate == active else math.inf
+        phase = state
+        if state == states.VERIFY and pursuit.candidate == active:
+            d_now, phase = pursuit.d_view, f"{state}/{pursuit.view}"
         if state not in states.Q_COMMIT or active < 0 or (rec is not None and rec.active):
             tracker.update(pose, d_now, self.p.delta_move, self.p.eps_d, -1, "")
             return OK
         no_move, no_improve = tracker.update(pose, d_now, self.p.delta_move, self.p.eps_d,
-                                             active, state)
+                                             active, phase)
         if state in (states.VERIFY, states.FINAL_APPROACH) and d_now <= self.p.r_stop:
             tracker.restart()
             return OK

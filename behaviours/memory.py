@@ -15,9 +15,10 @@ import math
 import numpy as np
 from py_trees.common import Status
 
+from consistnav_bt.algo import states
 from consistnav_bt.algo.executive import Pursuit
 from consistnav_bt.algo.memory import CandidateMemory, PCMConfig, observations
-from consistnav_bt.algo.stability import docking_point
+from consistnav_bt.algo.stability import bearing_from, docking_point
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 
 OK, NO = Status.SUCCESS, Status.FAILURE
@@ -99,7 +100,10 @@ class TrackActiveCandidate(ExecutiveLeaf):
     moved more than ``dock_refresh`` since, or when the point became unreachable; then
     measures ``d_now`` (planner distance from the agent to the docking point), ``d_best``
     and the steps since d_best improved by ``eps_d``, and how long i* has been the top viable
-    candidate (``rank_hold``), into ``/exec/pursuit``. Always SUCCESS.
+    candidate (``rank_hold``), into ``/exec/pursuit``. In VERIFY it also keeps the
+    verification views: a VERIFY just entered starts at view 0, the docking point (its
+    bearing from mu recorded), and ``d_view`` is the planner distance to the current
+    viewpoint (``NextVerifyView`` moves to the next one). Always SUCCESS.
 
     Usage in YAML::
 
@@ -117,7 +121,8 @@ class TrackActiveCandidate(ExecutiveLeaf):
         "w_agent": Param(float, 0.1, "tie-break of eq. (subgoal): weight of the agent's planner distance to gamma", range=(0.0, 10.0)),
     }
     READS = ("/memory/pcm", "/exec/active", "/exec/pursuit", "/obs/step", "/map/nav",
-             "/episode/stack", "/exec/visited", "/exec/failed_regions")
+             "/episode/stack", "/exec/visited", "/exec/failed_regions", "/exec/state",
+             "/exec/entered_step")
     WRITES = ("/exec/pursuit",)
 
     def update(self) -> Status:
@@ -152,4 +157,16 @@ class TrackActiveCandidate(ExecutiveLeaf):
             pursuit.since_improve = 0
             d_now = float(nav.distance(dock)) if dock is not None else math.inf
         pursuit.observe(d_now, self.p.eps_d)
+        self._track_views(pursuit, mem, active, dock, nav, t)
         return OK
+
+    def _track_views(self, pursuit: Pursuit, mem, active: int, dock, nav, t: int) -> None:
+        if self.read_or("/exec/state", None) != states.VERIFY:
+            pursuit.verify_entered = -1
+            pursuit.d_view = pursuit.d_now
+            return
+        entered = self.read("/exec/entered_step")
+        if pursuit.verify_entered != entered:
+            pursuit.begin_views(t, entered, None if dock is None else bearing_from(mem.mu[active], dock))
+        pursuit.d_view = (pursuit.d_now if pursuit.view_xy is None
+                          else float(nav.distance(np.asarray(pursuit.view_xy))))

@@ -13,7 +13,7 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.algo.stability import escape_subgoal, turn_toward
+from consistnav_bt.algo.stability import escape_subgoal, facing, turn_toward
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
 
@@ -24,7 +24,9 @@ class CandidateSubgoal(ExecutiveLeaf):
     """The candidate-conditioned subgoal gamma_t* of eq. (subgoal): i*'s docking point.
 
     Writes ``/plan/subgoal`` (the docking point, or the centre mu until one is chosen) and
-    ``/plan/subgoal_kind`` (``kind``). FAILURE without an active candidate.
+    ``/plan/subgoal_kind`` (``kind``). With ``kind: verify``, once VERIFY has moved on to
+    another viewpoint (``NextVerifyView``), the subgoal is that viewpoint
+    (``/exec/pursuit.view_xy``). FAILURE without an active candidate.
 
     Usage in YAML::
 
@@ -33,15 +35,19 @@ class CandidateSubgoal(ExecutiveLeaf):
 
     PARAMS = {"kind": Param(str, "approach", "the intent written to /plan/subgoal_kind",
                             choices=("approach", "verify", "dock"))}
-    READS = ("/memory/pcm", "/exec/active")
+    READS = ("/memory/pcm", "/exec/active", "/exec/pursuit")
     WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
 
     def update(self) -> Status:
         mem, i = self.memory(), self.read("/exec/active")
         if mem is None or not 0 <= i < len(mem):
             return NO
-        dock = mem.dock_of(i)
-        self.write("/plan/subgoal", dock if dock is not None else mem.mu[i].copy())
+        goal = mem.dock_of(i)
+        if self.p.kind == "verify":
+            pursuit = self.pursuit()
+            if pursuit.candidate == i and pursuit.view_xy is not None:
+                goal = np.asarray(pursuit.view_xy, dtype=float)
+        self.write("/plan/subgoal", goal if goal is not None else mem.mu[i].copy())
         self.write("/plan/subgoal_kind", self.p.kind)
         return OK
 
@@ -89,7 +95,8 @@ class HoldPosition(Leaf):
 
 
 class FaceCandidateAtDock(ExecutiveLeaf):
-    """At the docking point in VERIFY (and FINAL_APPROACH): hold position and face i*.
+    """At the verification viewpoint in VERIFY (and the docking point in FINAL_APPROACH):
+    hold position and face i*.
 
     VERIFY is close-range verification (Sec. 3.4): once the agent is at i*'s docking point
     the evidence of eq. (verified_gate) - hits h_t, kappa_t, m+, ITM - has to come from the
@@ -104,7 +111,13 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     stays in the 79-degree field of view while the window fills, and its position - hence
     d_best <= r_stop and the Docked check of FINAL_APPROACH - does not change. It writes
     ``/plan/subgoal_kind = "face"``, which tells AntiSpin these turns are looking at the
-    candidate, not spinning. Farther than ``r_hold`` (or in any other state) it changes
+    candidate, not spinning (they are bounded by VERIFY's ``looks`` per viewpoint instead).
+    In VERIFY the place to hold is the current *viewpoint*: the docking point first, then
+    the viewpoints ``NextVerifyView`` moves to (``/exec/pursuit.d_view``); each step held
+    there in VERIFY with mu within ``facing_deg`` of the heading (in the camera's view: its
+    half field of view is 39.5 degrees) counts one look (``/exec/pursuit.looked``), which
+    ``VerifyViewDone`` compares with ``looks``; the turns that bring mu into view first do
+    not count (at most a half turn). Farther than ``r_hold`` (or in any other state) it changes
     nothing. Always SUCCESS.
 
     Usage in YAML::
@@ -115,22 +128,31 @@ class FaceCandidateAtDock(ExecutiveLeaf):
         - subtree: guards
     """
 
-    PARAMS = {"r_hold": Param(float, 0.28, "within this planner distance of the docking point (m) VERIFY and FINAL_APPROACH hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0))}
+    PARAMS = {
+        "r_hold": Param(float, 0.28, "within this planner distance of the viewpoint (m) VERIFY (and FINAL_APPROACH, of the docking point) hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0)),
+        "facing_deg": Param(float, 30.0, "a step held with the candidate's centre within this of the heading (deg) counts as a look", range=(0.0, 180.0)),
+    }
     READS = ("/exec/state", "/exec/active", "/exec/pursuit", "/memory/pcm", "/obs/pose")
     WRITES = ("/plan/proposed_action", "/plan/subgoal_kind")
 
     def update(self) -> Status:
-        if self.read("/exec/state") not in (states.VERIFY, states.FINAL_APPROACH):
+        state = self.read("/exec/state")
+        if state not in (states.VERIFY, states.FINAL_APPROACH):
             return OK
         mem, i = self.memory(), self.read("/exec/active")
         pursuit = self.pursuit()
-        if (mem is None or not 0 <= i < len(mem) or pursuit.candidate != i
-                or not pursuit.d_now <= self.p.r_hold):
+        verifying = state == states.VERIFY
+        d = pursuit.d_view if verifying else pursuit.d_now
+        if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i or not d <= self.p.r_hold:
             return OK
-        action = turn_toward(self.read("/obs/pose"), mem.mu[i])
+        pose = self.read("/obs/pose")
+        action = turn_toward(pose, mem.mu[i])
         self.write("/plan/proposed_action", action)
         self.write("/plan/subgoal_kind", "face")
-        self.feedback_message = f"at the docking point (d_now {pursuit.d_now:.2f} m): {action} to face candidate {i}"
+        if verifying and facing(pose, mem.mu[i], self.p.facing_deg):
+            pursuit.looked += 1
+        self.feedback_message = (f"at viewpoint {pursuit.view if verifying else 'dock'} ({d:.2f} m): "
+                                 f"{action} to face candidate {i}")
         return OK
 
 

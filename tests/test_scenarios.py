@@ -273,3 +273,51 @@ def test_a_lookalike_label_still_counts_against_the_candidate(trees):
     Harness(script).run(trees["full"])
     mem = blackboard.storage()["/memory/pcm"]
     assert mem.m_minus.max() > 0
+
+
+# -- VERIFY that can see the candidate, from several sides -----------------------------------
+
+def unseen_at_dock_script(seed, **extra):
+    # a chair that the detector does not see from nearer than 0.8 m (the depth camera's
+    # minimum range hides a small object right beside the agent): from its docking point,
+    # 0.5 m from the centre, it is invisible, and only inside the field of view beyond that
+    obj = dict(p_detect=0.5, score=0.6, itm=0.3, fov_only=True, min_range=0.8)
+    obj.update(extra)
+    return Script(target="chair", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)],
+                  objects=[ScriptedObject((3.0, 1.5), "chair", **obj)])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+def test_verify_looks_from_another_side_when_the_docking_point_cannot_see(trees, seed):
+    """VERIFY that can see the candidate: the face-the-candidate turns are never suppressed
+    by AntiSpin, and a candidate not confirmed from the docking point is looked at from
+    another viewpoint round it (views / looks / view_change_deg of the tree), where the gate
+    passes; FINAL_APPROACH then drives back to the docking point and the agent stops."""
+    views = []
+
+    def on_tick(step, store):
+        p = store.get("/exec/pursuit")
+        if store["/exec/state"] == "VERIFY" and getattr(p, "view_xy", None) is not None:
+            views.append((p.view, p.view_xy, list(p.bearings)))
+
+    r = Harness(unseen_at_dock_script(seed)).run(trees["full"], on_tick=on_tick)
+    assert [t[1:] for t in path(r)][-3:] == [("VERIFY", "verify_radius"), ("FINAL_APPROACH", "verified"),
+                                             ("SUCCESS", "docked")]
+    assert r.stopped and "verify_timeout" not in [t[2] for t in path(r)]
+    assert not [e for e in events("AntiSpin") if e["event"] == "suppressed_face_turn"]
+    assert views and blackboard.storage()["/exec/counters"]["views"] >= 1
+    view, xy, bearings = views[-1]
+    assert math.hypot(xy[0] - 3.0, xy[1] - 1.5) >= 0.8           # farther out than the dock ...
+    seps = [abs((a - b + math.pi) % (2 * math.pi) - math.pi) for a, b in itertools.combinations(bearings, 2)]
+    assert min(seps) >= math.radians(90) - 1e-6                  # ... and from another side
+
+
+def test_verify_gives_up_after_its_views(trees):
+    # a candidate that VERIFY never sees again (detected only until step 30): every view is
+    # tried, then the candidate is failed - VERIFY is bounded by views x verify_budget steps
+    r = Harness(unseen_at_dock_script(1, steps=(0, 30), fov_only=False)).run(trees["full"])
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "VERIFY")
+    assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")
+    assert blackboard.storage()["/exec/counters"].get("views") == 2  # 3 views: the dock + 2
+    assert r.transitions[i + 1]["step"] - r.transitions[i]["step"] <= 3 * 30

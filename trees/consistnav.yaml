@@ -44,7 +44,12 @@ params:
   tau_conf: 0.30        # eq. (verified_gate): tau_conf (paper)
   m_obs: 3              # eq. (verified_gate): M_obs
   tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper)
-  verify_budget: 30     # VERIFY steps before the candidate is failed
+  verify_budget: 30     # steps one verification view may take (reach the viewpoint, look)
+  views: 3              # VERIFY from up to 3 viewpoints (the docking point first), ...
+  looks: 8              # ... 8 steps facing the candidate at each, ...
+  view_change_deg: 90   # ... each at least 90 deg round the candidate from the others, ...
+  view_r_min: 0.9       # ... 0.9-1.3 m from its centre: beside a chair the depth camera
+  view_r_max: 1.3       #     (>= 0.5 m) does not see it
   recent_steps: 40      # failover route 1: verified within this many steps ...
   r_close: 1.5          # ... and docking point within this (m): finish docking
   failover_budget: 3    # failover route 2: candidate switches per episode
@@ -98,7 +103,9 @@ root:
                                      r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify, patience: $patience,
                                      r_stop: $r_stop,
                                      tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
-                                     verify_budget: $verify_budget}
+                                     verify_budget: $verify_budget, views: $views, looks: $looks,
+                                     view_change_deg: $view_change_deg, view_r_min: $view_r_min,
+                                     view_r_max: $view_r_max}
                         - state:                   # the failure loop's hub
                             is: FAILOVER
                             children:
@@ -113,7 +120,7 @@ root:
                                     - CandidateSubgoal: {kind: approach}
                                     - RecoverySubgoal
                   - PlanAction
-                  - FaceCandidateAtDock: {r_hold: $r_stop}   # VERIFY at the docking point: hold, face the candidate
+                  - FaceCandidateAtDock: {r_hold: $r_stop}   # VERIFY at a viewpoint: hold, face the candidate
                   - StopOnSuccess
                   - subtree:
                       ref: guards

@@ -29,7 +29,7 @@ those distances for the active candidate: ``d_now`` and ``d_best`` (the minimum 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from consistnav_bt.algo import states
 
@@ -47,6 +47,17 @@ class Pursuit:
         since_improve: steps since d_best last improved by ``eps_d``.
         rank_hold: consecutive steps the candidate has been the top viable one.
         started: step the pursuit of this candidate started.
+
+    The verification views of VERIFY (see :func:`view_done`): VERIFY looks at the candidate
+    from up to ``views`` viewpoints around it, the docking point first.
+        view: the current view (0: the docking point; k >= 1: ``view_xy``).
+        view_xy: the current viewpoint ``(x, y)`` for ``view >= 1``; None at the docking point.
+        view_started: the step the current view started.
+        looked: steps the agent has held at the current viewpoint, facing the candidate.
+        bearings: the bearings (rad, from the candidate's centre) of the views so far.
+        verify_entered: the ``/exec/entered_step`` of the VERIFY these views belong to
+            (-1: none; a new VERIFY starts again from the docking point).
+        d_view: planner distance to the current viewpoint (``d_now`` at the docking point).
     """
 
     candidate: int = -1
@@ -56,6 +67,13 @@ class Pursuit:
     since_improve: int = 0
     rank_hold: int = 0
     started: int = 0
+    view: int = 0
+    view_xy: tuple[float, float] | None = None
+    view_started: int = 0
+    looked: int = 0
+    bearings: list[float] = field(default_factory=list)
+    verify_entered: int = -1
+    d_view: float = math.inf
 
     def restart(self, candidate: int, t: int) -> None:
         """Start tracking ``candidate`` from scratch at step ``t``."""
@@ -64,6 +82,23 @@ class Pursuit:
         self.since_improve = 0
         self.rank_hold = 0
         self.started = t
+        self.begin_views(t, -1, None)
+
+    def begin_views(self, t: int, entered: int, bearing: float | None) -> None:
+        """Start the views of a VERIFY entered at step ``entered``: view 0 is the docking
+        point, whose bearing from the candidate's centre is ``bearing`` (None: no point)."""
+        self.view, self.view_xy, self.view_started, self.looked = 0, None, t, 0
+        self.bearings = [] if bearing is None else [float(bearing)]
+        self.verify_entered = entered
+        self.d_view = self.d_now
+
+    def next_view(self, t: int, xy, bearing: float) -> None:
+        """Move on to the next viewpoint ``xy`` (bearing ``bearing`` from the centre) at ``t``."""
+        self.view += 1
+        self.view_xy = (float(xy[0]), float(xy[1]))
+        self.view_started, self.looked = t, 0
+        self.bearings.append(float(bearing))
+        self.d_view = math.inf
 
     def observe(self, d_now: float, eps_d: float) -> bool:
         """Fold one distance sample; True if d_best improved by at least ``eps_d``."""
@@ -157,6 +192,25 @@ def verified_gate(h: int, d_best: float, kappa: float, m_plus: float, m_minus: f
     )
     failing = tuple(name for name, ok in terms if not ok)
     return GateResult(not failing, failing)
+
+
+# -- VERIFY from several viewpoints ----------------------------------------------------
+
+def view_done(looked: int, looks: int, view_steps: int, budget: int) -> bool:
+    """The current verification view is over: the agent has held at the viewpoint, facing
+    the candidate, for ``looks`` steps, or ``budget`` steps have passed since the view
+    started (the viewpoint could not be reached, or reached too late).
+
+    A candidate not confirmed from one viewpoint is looked at from the next
+    (:func:`another_view`); one not confirmed from any is failed (``verify_timeout``)."""
+    return looked >= looks or view_steps >= budget
+
+
+def another_view(view: int, views: int, d_best: float, r_stop: float) -> bool:
+    """VERIFY may move to one more viewpoint: fewer than ``views`` used so far, and the
+    docking point has been reached (``d_best <= r_stop``) - otherwise the gate's distance
+    term cannot hold whatever the agent sees, and more views would only delay the failure."""
+    return view + 1 < views and d_best <= r_stop
 
 
 # -- FINAL_APPROACH -> SUCCESS ---------------------------------------------------------

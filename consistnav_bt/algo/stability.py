@@ -97,6 +97,44 @@ def docking_point(nav, mu: np.ndarray, r_min: float, r_max: float, visited, fail
     return None
 
 
+# -- verification viewpoints ------------------------------------------------------------
+
+def bearing_from(center, xy) -> float:
+    """The bearing (rad, counter-clockwise from +x) of ``xy`` seen from ``center``."""
+    return math.atan2(float(xy[1]) - float(center[1]), float(xy[0]) - float(center[0]))
+
+
+def view_point(nav, mu: np.ndarray, r_min: float, r_max: float, bearings, min_sep: float,
+               failed, lambda_f: float, region_radius: float,
+               widen: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0)):
+    """The next viewpoint of VERIFY: a free, reachable point ``r_min..r_max`` from ``mu``
+    whose bearing from ``mu`` differs from every bearing in ``bearings`` by at least
+    ``min_sep`` (rad) - the candidate seen from another side.
+
+    Among those, the nearest to the agent (planner distance), plus ``lambda_f`` for a point
+    in a failed region. The ring is widened like the docking ring (a bed's centre is far from
+    any free cell). Returns ``((x, y), bearing)``, or None when no side is left.
+    """
+    mu = np.asarray(mu, dtype=np.float64)[:2]
+    for factor in widen:
+        pts = np.asarray(nav.docking_points(mu, r_min, r_max * factor)).reshape(-1, 2)
+        if len(pts) == 0:
+            continue
+        angles = np.arctan2(pts[:, 1] - mu[1], pts[:, 0] - mu[0])
+        ok = np.ones(len(pts), dtype=bool)
+        for b in bearings:
+            ok &= np.abs((angles - b + math.pi) % (2.0 * math.pi) - math.pi) >= min_sep - 1e-9
+        if not ok.any():
+            continue
+        cost = np.asarray(nav.distances(pts), dtype=np.float64)
+        cost = cost + lambda_f * in_regions(pts, failed, region_radius)
+        cost = np.where(ok & np.isfinite(cost), cost, np.inf)
+        k = int(np.argmin(cost))
+        if math.isfinite(cost[k]):
+            return pts[k].copy(), float(angles[k])
+    return None
+
+
 # -- anti-spin ---------------------------------------------------------------------------
 
 def angle_diff(a: float, b: float) -> float:
@@ -121,11 +159,17 @@ def spin_step(b_spin: int, dp: float, dtheta: float, delta_move: float) -> int:
 
 @dataclass
 class SpinBudget:
-    """Anti-spin state at ``/guard/spin``: b_spin and the pose it was last updated from."""
+    """Anti-spin state at ``/guard/spin``: b_spin and the pose it was last updated from.
+
+    ``exempt`` says that the action emitted last step was a turn that is *not* spinning - a
+    turn facing the candidate at a verification viewpoint, bounded by VERIFY's own budget
+    of looks - so the motion it made neither grows nor resets b_spin.
+    """
 
     b_spin: int = 0
     prev: np.ndarray | None = None
     suppressed: int = 0
+    exempt: bool = False
 
     def update(self, pose: np.ndarray, delta_move: float) -> int:
         """Fold the motion from the previous pose to ``pose``; returns b_spin."""
@@ -133,7 +177,8 @@ class SpinBudget:
         if self.prev is not None:
             dp = float(math.hypot(pose[0] - self.prev[0], pose[1] - self.prev[1]))
             dtheta = abs(angle_diff(float(pose[2]), float(self.prev[2])))
-            self.b_spin = spin_step(self.b_spin, dp, dtheta, delta_move)
+            if not (self.exempt and dp < delta_move):
+                self.b_spin = spin_step(self.b_spin, dp, dtheta, delta_move)
         self.prev = pose.copy()
         return self.b_spin
 
@@ -315,6 +360,11 @@ def heading_error(pose: np.ndarray, xy: np.ndarray) -> float:
     """Signed angle from the agent's heading to ``xy`` (positive: ``xy`` is to the left)."""
     bearing = math.atan2(float(xy[1]) - float(pose[1]), float(xy[0]) - float(pose[0]))
     return angle_diff(bearing, float(pose[2]))
+
+
+def facing(pose: np.ndarray, xy: np.ndarray, tolerance_deg: float) -> bool:
+    """True if ``xy`` lies within ``tolerance_deg`` of the agent's heading."""
+    return abs(math.degrees(heading_error(pose, xy))) <= tolerance_deg
 
 
 def turn_toward(pose: np.ndarray, xy: np.ndarray) -> str:

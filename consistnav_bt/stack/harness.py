@@ -65,6 +65,8 @@ class ScriptedObject:
         near_score, near_itm: score and ITM of the close-range detections (default: same).
         noise: standard deviation of the projected position (m).
         fov_only: detected only inside the camera's horizontal field of view.
+        min_range: not detected nearer than this (m): the depth camera's 0.5 m minimum,
+            which hides a small object from an agent right beside it (default 0: always).
     """
 
     position: tuple[float, float]
@@ -80,6 +82,7 @@ class ScriptedObject:
     near_itm: float | None = None
     noise: float = 0.0
     fov_only: bool = False
+    min_range: float = 0.0
 
 
 @dataclass
@@ -264,7 +267,7 @@ class Harness:
                 continue
             dx, dy = obj.position[0] - p[0], obj.position[1] - p[1]
             dist = math.hypot(dx, dy)
-            if dist > obj.detect_range or draw >= obj.p_detect:
+            if dist > obj.detect_range or dist < obj.min_range or draw >= obj.p_detect:
                 continue
             if obj.fov_only and abs(_wrap(math.atan2(dy, dx) - p[2])) > half_fov:
                 continue

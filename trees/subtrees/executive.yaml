@@ -5,6 +5,10 @@
 #   SEARCH -> SUSPECT -> APPROACH -> VERIFY -> FINAL_APPROACH -> SUCCESS      eq. (fse_transition)
 #   Q_commit -> FAILOVER -> Q_return                                          eq. (failure_route)
 #
+# VERIFY looks from several sides: at the docking point, then (while the gate has not
+# passed) at up to views - 1 more viewpoints round the candidate, `looks` steps each, each
+# view within verify_budget steps; only a candidate confirmed from no side is failed.
+#
 # Inside a branch the edges are tried in order and the first that holds fires; "Success"
 # closes each edge list so that the branch goes on to its subgoal when no edge fires.
 # Invalidation comes first in every committed state: a candidate that left the viable set
@@ -30,7 +34,12 @@ params:
   tau_conf: 0.30        # eq. (verified_gate): tau_conf (paper value)
   m_obs: 3              # eq. (verified_gate): M_obs
   tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper value)
-  verify_budget: 30     # VERIFY -> FAILOVER (candidate failed) after this many steps
+  verify_budget: 30     # steps one verification view may take (reach the viewpoint, look)
+  views: 3              # VERIFY looks from up to this many viewpoints, the docking point first
+  looks: 8              # steps held at a viewpoint facing the candidate before the next view
+  view_change_deg: 90   # each new viewpoint at least this far round the candidate (deg)
+  view_r_min: 0.9       # viewpoints 0.9-1.3 m from the candidate's centre (widened if none is
+  view_r_max: 1.3       #   free): beside a chair the depth camera (>= 0.5 m) does not see it
   final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
 root:
   selector:
@@ -111,14 +120,21 @@ root:
                         - CandidateInvalidated
                         - MarkActiveFailed
                         - transition: {to: FAILOVER, reason: refuted}
-                  - sequence:
+                  - sequence:            # not confirmed from this side: look from another
+                      name: next_view
+                      children:
+                        - VerifyViewDone: {looks: $looks, budget: $verify_budget}
+                        - NextVerifyView: {views: $views, view_change_deg: $view_change_deg,
+                                           view_r_min: $view_r_min, view_r_max: $view_r_max,
+                                           r_stop: $r_stop}
+                  - sequence:            # not confirmed from any side: the candidate failed
                       name: verify_timeout
                       children:
-                        - StateTimeout: {steps: $verify_budget}
+                        - VerifyViewDone: {looks: $looks, budget: $verify_budget}
                         - MarkActiveFailed
                         - transition: {to: FAILOVER, reason: verify_timeout}
                   - Success
-            - CandidateSubgoal: {kind: verify}
+            - CandidateSubgoal: {kind: verify}   # the docking point, then the next viewpoint
       - state:
           is: FINAL_APPROACH
           children:
