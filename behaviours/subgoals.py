@@ -13,7 +13,8 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.algo.stability import escape_subgoal, facing, turn_toward
+from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores,
+                                          turn_toward)
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
 
@@ -74,6 +75,116 @@ class RecoverySubgoal(Leaf):
                               self.p.radius, self.p.region_radius)
         self.write("/plan/subgoal", goal if goal is not None else np.asarray(pose[:2], dtype=float))
         self.write("/plan/subgoal_kind", "recovery")
+        return OK
+
+
+class SearchFrontierSubgoal(Leaf):
+    """SEARCH's frontier, somewhere new after a rejection: ``/plan/subgoal`` = the waypoint
+    of the frontier of highest :func:`stability.frontier_scores`, kind ``frontier``.
+
+    The stack's ``FrontierSubgoal`` score (value map minus ``distance_weight`` per metre of
+    planner distance) minus ``lambda_r`` for a frontier within ``reject_radius`` of a failed
+    region F_t (``/exec/failed_regions``: rejected candidates' centres and the places a
+    recovery started), so after a candidate is rejected the next frontier is away from it
+    (the value map is still high round a rejected look-alike). With F_t empty it chooses
+    exactly as ``FrontierSubgoal``, whose keep-the-current-frontier rule it shares (keep
+    while a frontier lies within ``keep_radius`` of it, the agent is farther than
+    ``reach_radius`` and nothing beats it by ``hysteresis``). FAILURE when no frontier is
+    reachable, after writing ``/plan/subgoal`` = None and kind ``none``.
+
+    Usage in YAML::
+
+        - selector: [SearchFrontierSubgoal: {lambda_r: 0.3, reject_radius: 2.0}, RecoverySubgoal]
+    """
+
+    PARAMS = {
+        "distance_weight": Param(float, 0.03, "score penalty per metre of planner distance", range=(0.0, None)),
+        "hysteresis": Param(float, 0.05, "score margin a new frontier needs to replace the current one", range=(0.0, None)),
+        "reach_radius": Param(float, 0.5, "metres: the current frontier subgoal counts as reached", range=(0.0, None)),
+        "keep_radius": Param(float, 0.75, "metres: a frontier this close to the current subgoal is the same frontier", range=(0.0, None)),
+        "lambda_r": Param(float, 0.3, "score penalty of a frontier near a failed region (value-map units; 0.3 = 10 m of detour)", range=(0.0, None)),
+        "reject_radius": Param(float, 2.0, "metres: a frontier this close to a failed region is near it", range=(0.0, None)),
+    }
+    READS = ("/map/frontiers", "/obs/pose", "/plan/subgoal", "/plan/subgoal_kind", "/exec/failed_regions")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        frontiers = [f for f in self.read_or("/map/frontiers", []) or [] if np.isfinite(f.distance)]
+        if not frontiers:
+            self.write("/plan/subgoal", None)
+            self.write("/plan/subgoal_kind", "none")
+            self.feedback_message = "no reachable frontier"
+            return NO
+        wps = np.array([f.waypoint for f in frontiers], dtype=float)
+        score = frontier_scores([f.value for f in frontiers], [f.distance for f in frontiers], wps,
+                                self.read_or("/exec/failed_regions", None), self.p.distance_weight,
+                                self.p.lambda_r, self.p.reject_radius)
+        best = int(np.argmax(score))
+        current = self.read_or("/plan/subgoal", None)
+        if current is not None and self.read_or("/plan/subgoal_kind", "none") == "frontier":
+            current = np.asarray(current, float)
+            near = np.linalg.norm(wps - current, axis=1)
+            k = int(np.argmin(near))
+            pose = np.asarray(self.read("/obs/pose"), float)
+            if near[k] <= self.p.keep_radius and np.linalg.norm(pose[:2] - current) > self.p.reach_radius \
+                    and score[best] <= score[k] + self.p.hysteresis:
+                best = k
+        self.write("/plan/subgoal", wps[best].copy())
+        self.write("/plan/subgoal_kind", "frontier")
+        self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"
+        return OK
+
+
+class RevisitSubgoal(ExecutiveLeaf):
+    """Go back to where the target was seen: the subgoal is the docking point of the
+    candidate :meth:`CandidateMemory.revisit` picks (kind ``revisit``); FAILURE if none.
+
+    In SEARCH after the frontiers are exhausted (between ``FrontierSubgoal`` and the
+    aimless ``RecoverySubgoal``) this is what keeps a failover from forgetting: a candidate
+    failed by a verification that could not see it, or one the detector labelled a
+    look-alike as often as the target, gets new frames only if the agent looks again, so
+    the agent returns to the best place target detections were seen (highest pi among the
+    candidates that may still come back: not failed for good, cooldown over) that it has
+    not been near for ``after`` steps. New evidence there makes the candidate viable again
+    and SEARCH re-commits to it through SUSPECT. (Until this was fixed the agent wandered
+    1 m at a time once the frontiers were gone: 227-322 of the SEARCH steps of the four
+    no-STOP episodes of val's first 20, e.g. ``apartment-0118-e00``, which never returned
+    to the chair it had failed.)
+
+    Usage in YAML::
+
+        - selector: [FrontierSubgoal, RevisitSubgoal: {after: 100}, RecoverySubgoal]
+    """
+
+    PARAMS = {
+        "after": Param(int, 100, "a candidate the agent was near within this many steps is not revisited yet", range=(0, 100000)),
+        "dock_r_min": Param(float, 0.5, "the revisit point lies at least this far from the candidate's centre (m)", range=(0.0, 5.0)),
+        "dock_r_max": Param(float, 0.85, "... and at most this (m), widened if none is free", range=(0.05, 5.0)),
+        "lambda_v": Param(float, 1.0, "lambda_v of eq. (subgoal) for the revisit point (m)", range=(0.0, 100.0)),
+        "lambda_f": Param(float, 2.0, "lambda_f of eq. (subgoal) for the revisit point (m)", range=(0.0, 100.0)),
+        "region_radius": Param(float, 0.4, "a point within this of a region's centre is in it (m)", range=(0.0, 5.0)),
+    }
+    READS = ("/memory/pcm", "/obs/step", "/map/nav", "/episode/stack", "/exec/visited",
+             "/exec/failed_regions")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        mem = self.memory()
+        if mem is None:
+            return NO
+        i = mem.revisit(self.read("/obs/step"), self.p.after)
+        if i < 0:
+            return NO
+        goal = mem.dock_of(i)
+        if goal is None:
+            goal = docking_point(self.nav_query(), mem.mu[i], self.p.dock_r_min, self.p.dock_r_max,
+                                 self.read("/exec/visited"), self.read("/exec/failed_regions"),
+                                 self.p.lambda_v, self.p.lambda_f, self.p.region_radius)
+        if goal is None:
+            return NO
+        self.write("/plan/subgoal", np.asarray(goal, dtype=float))
+        self.write("/plan/subgoal_kind", "revisit")
+        self.feedback_message = f"revisit candidate {i} at ({goal[0]:.2f}, {goal[1]:.2f})"
         return OK
 
 

@@ -225,6 +225,23 @@ def test_failed_candidate_recovers_after_cooldown_with_new_support_until_max_fai
     assert mem.f[0] == 1                                # two failures: frozen for good
 
 
+def test_revisit_picks_where_the_target_was_seen_that_may_still_come_back():
+    mem = CandidateMemory(PCMConfig(cooldown=5, max_failures=2))
+    obs(mem, 0, (1.0, 1.0, True, 0.9, 0.5), (5.0, 5.0, True, 0.5, 0.2), (-5.0, 0.0, True, 0.4, 0.1))
+    assert list(np.argsort(-mem.pi)) == [0, 1, 2]
+    assert mem.revisit(1, after=50) == 0                 # highest pi, never visited
+    mem.mark_failed(0, 2)                                # 0 cools down until u = 7
+    assert mem.revisit(3, after=50, exclude=1) == 2
+    mem.observe_agent(np.array([5.0, 4.8]), 4)           # the agent went to 1 and 2
+    mem.observe_agent(np.array([-5.0, 0.2]), 5)
+    assert mem.revisit(6, after=50) == -1                # 0 still cooling down
+    assert mem.revisit(7, after=50) == 0                 # then it may come back (ranked by pi,
+    assert mem.revisit(56, after=50) == 1                # below the unfailed ones)
+    mem.mark_failed(0, 60)                               # failed for good (max_failures)
+    assert mem.revisit(200, after=50, exclude=1) == 2
+    assert CandidateMemory().revisit(0, after=50) == -1
+
+
 def test_penalize_is_a_partial_failure():
     mem = CandidateMemory()
     obs(mem, 0, (1.0, 1.0, True, 0.8, 0.5))

@@ -1,6 +1,5 @@
 """Hypothesis property tests of the executive over random observation streams."""
 
-import itertools
 
 import numpy as np
 from hypothesis import given, settings
@@ -67,19 +66,46 @@ def worlds(draw):
 FULL = compile_file("trees/consistnav.yaml")
 
 
+def spin_runs(steps):
+    """Runs of same-direction pure turns from ``(action, subgoal_kind)`` per step: turns that
+    face the candidate at a verification viewpoint (kind ``face``) are not spinning - they
+    neither count nor break a run; returns ``(spin runs, face runs)``."""
+    spin, face, run, frun, last = [], [], 0, 0, None
+    for action, kind in steps:
+        if action not in ("LEFT", "RIGHT"):
+            run = frun = 0
+            last = None
+            continue
+        if action != last:
+            run = frun = 0
+        last = action
+        if kind == "face":
+            frun += 1
+            face.append(frun)
+        else:
+            run += 1
+            spin.append(run)
+    return spin, face
+
+
 @settings(max_examples=int(__import__("os").environ.get("CONSISTNAV_PROP_EXAMPLES", 60)), deadline=None)
 @given(script=worlds())
 def test_executive_invariants_over_random_worlds(script):
     h = Harness(script)
-    r = h.run(FULL)
+    steps = []
+    r = h.run(FULL, on_tick=lambda step, store: steps.append((store["/act/action"],
+                                                              store.get("/plan/subgoal_kind"))))
     store = blackboard.storage()
     # STOP is emitted only in SUCCESS
     for action, state in zip(r.actions, r.states):
         assert action != "STOP" or state == "SUCCESS"
     assert not r.stopped or r.final_state == "SUCCESS"
-    # no more than B_spin pure turns in a row once the guard is on (after the initial scan)
-    runs = [len(list(g)) for k, g in itertools.groupby(r.actions[SCAN:]) if k in ("LEFT", "RIGHT")]
-    assert max(runs, default=0) <= B_SPIN
+    # no more than B_spin pure turns in a row once the guard is on (after the initial scan),
+    # but for the turns facing the candidate at a viewpoint: at most a half turn in a row
+    assert [a for a, _ in steps] == r.actions
+    spin, face = spin_runs(steps[SCAN:])
+    assert max(spin, default=0) <= B_SPIN
+    assert max(face, default=0) <= 6
     # recovery and failover within their budgets
     rec = store.get("/guard/recovery")
     if rec is not None:

@@ -134,8 +134,15 @@ def blocked_script():
 
 
 def test_blocked_approach_triggers_stall_then_failover(trees):
+    frozen = {}                                           # step -> the chair's flag f
+
+    def on_tick(step, store):
+        mem = store.get("/memory/pcm")
+        if mem is not None and len(mem):
+            frozen[step] = int(mem.f[0])
+
     h = Harness(blocked_script())
-    r = h.run(trees["full"])
+    r = h.run(trees["full"], on_tick=on_tick)
     stalls = events("StallDetector")
     assert stalls and stalls[0]["response"] == "recovery"           # a strong candidate: escape first
     p = path(r)
@@ -145,7 +152,9 @@ def test_blocked_approach_triggers_stall_then_failover(trees):
     assert p[i + 1][1] == "SEARCH"                                   # no other candidate
     assert len(h.collisions) > 10 and not r.stopped
     mem = blackboard.storage()["/memory/pcm"]
-    assert mem.f[0] == 1 and not mem.viable(r.steps)[0]
+    failed_at = r.transitions[i]["step"]
+    assert mem.fail_count[0] == 1 and all(frozen[t] == 1 for t in frozen if failed_at <= t < mem.u[0])
+    assert not mem.viable(r.steps)[0]                     # (revisited after u: seen, still not viable)
 
 
 def stop_script():
@@ -321,3 +330,59 @@ def test_verify_gives_up_after_its_views(trees):
     assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")
     assert blackboard.storage()["/exec/counters"].get("views") == 2  # 3 views: the dock + 2
     assert r.transitions[i + 1]["step"] - r.transitions[i]["step"] <= 3 * 30
+
+
+# -- a failover that does not forget where the target was seen --------------------------------
+
+def seen_again_later_script(seed):
+    # a chair seen only until step 20 (too early for VERIFY, which fails it) and again from
+    # step 200 on, but only from within 2.5 m: by then the frontiers, far from it, are explored
+    chair = dict(score=0.7, itm=0.3, p_detect=0.6)
+    return Script(target="chair", seed=seed, max_steps=400, frontiers=[(6.0, -3.0), (-6.0, 0.0)],
+                  objects=[ScriptedObject((3.0, 1.5), "chair", steps=(0, 20), **chair),
+                           ScriptedObject((3.0, 1.5), "chair", steps=(200, 400), detect_range=2.5, **chair)])
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_search_without_frontiers_returns_to_where_the_target_was_seen(trees, seed):
+    """After a failed candidate and the frontiers explored, SEARCH does not wander blind: it
+    goes back to the best place target detections were seen (RevisitSubgoal, once the
+    failed candidate's cooldown is over), where new frames revive the candidate, and the
+    executive re-commits to it through SUSPECT and stops at it."""
+    kinds = []
+    r = Harness(seen_again_later_script(seed)).run(
+        trees["full"], on_tick=lambda step, store: kinds.append(store.get("/plan/subgoal_kind")))
+    p = path(r)
+    assert ("VERIFY", "FAILOVER", "verify_timeout") in p and ("FAILOVER", "SEARCH", "return_to_search") in p
+    assert "revisit" in kinds
+    assert r.stopped and r.final_state == "SUCCESS"
+    mem = blackboard.storage()["/memory/pcm"]
+    assert mem.fail_count[blackboard.storage()["/exec/active"]] == 1    # the candidate it had failed
+
+
+# -- a SEARCH after rejection that goes somewhere new -----------------------------------------
+
+def rejected_then_elsewhere_script(seed):
+    # a bed labelled "sofa" from afar (recognised within 2 m) with a frontier 1.6 m beside it,
+    # and the true sofa behind a farther frontier, seen only from within 2.5 m
+    return Script(target="sofa", seed=seed, max_steps=95, frontiers=[(4.0, 1.5), (-5.0, 0.0)], objects=[
+        ScriptedObject((2.5, 0.5), "sofa", score=0.8, itm=0.3, near_category="bed", near_range=2.0),
+        ScriptedObject((-6.0, 1.0), "sofa", score=0.7, itm=0.3, detect_range=2.5)])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_search_after_a_rejection_prefers_a_frontier_away_from_it(trees, seed):
+    """After the look-alike is refuted, the next frontier is not the one beside it (eq.
+    (subgoal)'s failed-region penalty on frontiers, lambda_r within reject_radius of F_t),
+    though that one is nearer: the agent goes somewhere new and finds the sofa sooner."""
+    log = []
+    r = Harness(rejected_then_elsewhere_script(seed)).run(
+        trees["full"], on_tick=lambda step, store: log.append(
+            (store["/exec/state"], store.get("/plan/subgoal_kind"), store.get("/plan/subgoal"))))
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
+    assert p[i][0] == "VERIFY" and p[i][2] == "refuted"
+    failed_at = r.transitions[i]["step"]
+    goal = next(g for s, kind, g in log[failed_at:] if s == "SEARCH" and kind == "frontier")
+    assert math.hypot(goal[0] + 5.0, goal[1]) < 0.1                  # the far frontier first
+    assert r.stopped and r.final_state == "SUCCESS"

@@ -50,6 +50,10 @@ params:
   view_change_deg: 90   # ... each at least 90 deg round the candidate from the others, ...
   view_r_min: 0.9       # ... 0.9-1.3 m from its centre: beside a chair the depth camera
   view_r_max: 1.3       #     (>= 0.5 m) does not see it
+  revisit_after: 100    # SEARCH with no frontier left goes back to where the target was seen,
+                        #   to candidates the agent has not been near for this many steps
+  lambda_r: 0.3         # SEARCH after a rejection: a frontier within reject_radius of a failed
+  reject_radius: 2.0    #   region scores 0.3 less (= 10 m of detour): somewhere new first
   recent_steps: 40      # failover route 1: verified within this many steps ...
   r_close: 1.5          # ... and docking point within this (m): finish docking
   failover_budget: 3    # failover route 2: candidate switches per episode
@@ -105,7 +109,8 @@ root:
                                      tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
                                      verify_budget: $verify_budget, views: $views, looks: $looks,
                                      view_change_deg: $view_change_deg, view_r_min: $view_r_min,
-                                     view_r_max: $view_r_max}
+                                     view_r_max: $view_r_max, revisit_after: $revisit_after,
+                                     lambda_r: $lambda_r, reject_radius: $reject_radius}
                         - state:                   # the failure loop's hub
                             is: FAILOVER
                             children:

@@ -429,6 +429,29 @@ class CandidateMemory:
         order = ids[np.argsort(-pi[ids], kind="stable")]
         return order if k is None else order[:k]
 
+    def revisit(self, t: int, after: int, exclude: int | None = None) -> int:
+        """Where the target was seen and is worth looking at again: the candidate of highest
+        pi that may still come back, or -1.
+
+        Every candidate was founded by a target detection: the memory *is* the list of places
+        the target was seen. One may come back if it has not failed for good (``fail_count <
+        max_failures``) and its cooldown is over (``t >= u``); it is worth a revisit if the
+        agent has not been near it (``visit_radius``) for ``after`` steps: a frozen or
+        non-viable candidate comes back only on new frames, which need the agent to look.
+        ``exclude`` skips one id.
+        """
+        n, cfg, d = self._n, self.config, self._data
+        if n == 0:
+            return -1
+        visit = d["last_visit"][:n]
+        ok = ((d["fail_count"][:n] < cfg.max_failures) & (t >= d["u"][:n])
+              & ((visit < 0) | (t - visit > after)))
+        if exclude is not None and 0 <= exclude < n:
+            ok[exclude] = False
+        if not ok.any():
+            return -1
+        return int(np.argmax(np.where(ok, d["pi"][:n], -np.inf)))
+
     # -- failure and recovery (Sec. 3.5) -------------------------------------------------
     def penalize(self, i: int, z: float, t: int) -> None:
         """A partial pursuit failure: ``n += beta z``, ``c_hat *= 1 - z (1 - decay)``.
@@ -548,13 +571,11 @@ class CandidateMemory:
 def observations(detections, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """This step's evidence about ``target`` as the arrays :meth:`CandidateMemory.update` takes.
 
-    Only the target's look-alike group (:func:`consistnav_bt.task.lookalike_group`, the
-    target included) speaks about a target hypothesis: a detection of the target is
-    evidence for the candidate it joins, a detection of one of its look-alikes (what the
-    object may really be) evidence against it; every other label (a table beside the chair,
-    the cabinet behind the bed) is dropped. Detections without a world ``position`` (not
-    projected) are skipped too. Returns ``(positions (K, 2), is_target (K,), scores (K,),
-    itm (K,))``.
+    Only the target's look-alike group (:func:`consistnav_bt.task.lookalike_group`) speaks
+    about a target hypothesis: a target detection is evidence for the candidate it joins, a
+    look-alike's (what the object may really be) against it; any other label (a table beside
+    the chair) is dropped, and so are detections without a world ``position``. Returns
+    ``(positions (K, 2), is_target (K,), scores (K,), itm (K,))``.
 
     >>> from consistnav_bt.interfaces import Detection
     >>> dets = [Detection("sofa", 0.8, (0, 0, 1, 1), position=np.array([1.0, 0.0])),

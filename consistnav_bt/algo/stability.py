@@ -3,7 +3,9 @@
 Pure functions and small state records; the guard leaves of ``behaviours/guards.py`` are
 thin over them and run after ``PlanAction``, in the order the YAML file lists them.
 
-* eq. (subgoal): :func:`subgoal_costs`, :func:`choose_subgoal`, :func:`docking_point`;
+* eq. (subgoal): :func:`subgoal_costs`, :func:`choose_subgoal`, :func:`docking_point`; the
+  same failed-region penalty on frontiers after a rejection, :func:`frontier_scores`;
+  VERIFY's viewpoints round a candidate, :func:`view_point`;
 * anti-spin: :class:`SpinBudget` (b_spin, delta_move), :func:`suppress_turn` (B_spin),
   :func:`translation_escape` (the resampled subgoal with a minimum translation margin);
 * stall detection: :class:`StallTracker` (the stall counter s_t), :func:`stalled` (K_s, with
@@ -95,6 +97,24 @@ def docking_point(nav, mu: np.ndarray, r_min: float, r_max: float, visited, fail
         if k >= 0:
             return pts[k].copy()
     return None
+
+
+# -- SEARCH after a rejection ------------------------------------------------------------
+
+def frontier_scores(values, distances, waypoints, failed, distance_weight: float,
+                    lambda_r: float, reject_radius: float) -> np.ndarray:
+    """The score of each frontier for SEARCH: somewhere new after a rejection::
+
+        value - distance_weight * distance - lambda_r * I[waypoint within reject_radius of F_t]
+
+    The first two terms are the stack's frontier score (``FrontierSubgoal``: the value map,
+    VLFM-style, and the planner distance); the last is eq. (subgoal)'s failed-region penalty
+    applied to frontiers. A rejected look-alike leaves the value map high around it (its ITM
+    is a look-alike's, higher than a wall's), so without it the next frontier is the one by
+    the candidate just rejected, and the agent goes back to the same spot.
+    """
+    score = np.asarray(values, dtype=np.float64) - distance_weight * np.asarray(distances, dtype=np.float64)
+    return score - lambda_r * in_regions(waypoints, failed, reject_radius)
 
 
 # -- verification viewpoints ------------------------------------------------------------

@@ -40,6 +40,9 @@ params:
   view_change_deg: 90   # each new viewpoint at least this far round the candidate (deg)
   view_r_min: 0.9       # viewpoints 0.9-1.3 m from the candidate's centre (widened if none is
   view_r_max: 1.3       #   free): beside a chair the depth camera (>= 0.5 m) does not see it
+  revisit_after: 100    # SEARCH without frontiers revisits candidates not seen close for this long
+  lambda_r: 0.3         # SEARCH: frontier score penalty near a failed region F_t (10 m of detour) ...
+  reject_radius: 2.0    # ... within this distance of it (m)
   final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
 root:
   selector:
@@ -61,8 +64,9 @@ root:
             - selector:
                 name: search_subgoal
                 children:
-                  - FrontierSubgoal
-                  - RecoverySubgoal        # no frontier left: wander away from failed regions
+                  - SearchFrontierSubgoal: {lambda_r: $lambda_r, reject_radius: $reject_radius}   # somewhere new after a rejection
+                  - RevisitSubgoal: {after: $revisit_after}   # no frontier left: back to where the target was seen
+                  - RecoverySubgoal        # nothing to revisit: wander away from failed regions
       - state:
           is: SUSPECT
           children:
