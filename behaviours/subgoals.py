@@ -144,20 +144,24 @@ class RevisitSubgoal(ExecutiveLeaf):
     failed by a verification that could not see it, or one the detector labelled a
     look-alike as often as the target, gets new frames only if the agent looks again, so
     the agent returns to the best place target detections were seen (highest pi among the
-    candidates that may still come back: not failed for good, cooldown over) that it has
-    not been near for ``after`` steps. New evidence there makes the candidate viable again
-    and SEARCH re-commits to it through SUSPECT. (Until this was fixed the agent wandered
+    candidates seen in ``min_frames`` frames that may still come back: not failed for good,
+    cooldown over) that it has not been near for ``after`` steps, and keeps going there
+    until it has been near it (the candidate whose centre lies within ``keep_radius`` of the
+    current revisit subgoal stays the goal while it is revisitable). New evidence there
+    makes the candidate viable again and SEARCH re-commits to it through SUSPECT. (Until this was fixed the agent wandered
     1 m at a time once the frontiers were gone: 227-322 of the SEARCH steps of the four
     no-STOP episodes of val's first 20, e.g. ``apartment-0118-e00``, which never returned
     to the chair it had failed.)
 
     Usage in YAML::
 
-        - selector: [FrontierSubgoal, RevisitSubgoal: {after: 100}, RecoverySubgoal]
+        - selector: [SearchFrontierSubgoal, RevisitSubgoal: {after: 100}, RecoverySubgoal]
     """
 
     PARAMS = {
         "after": Param(int, 100, "a candidate the agent was near within this many steps is not revisited yet", range=(0, 100000)),
+        "min_frames": Param(int, 2, "only candidates seen in at least this many target frames are revisited", range=(1, 1000)),
+        "keep_radius": Param(float, 1.5, "the current revisit goal is kept while a revisitable candidate's centre lies within this of it (m)", range=(0.0, 10.0)),
         "dock_r_min": Param(float, 0.5, "the revisit point lies at least this far from the candidate's centre (m)", range=(0.0, 5.0)),
         "dock_r_max": Param(float, 0.85, "... and at most this (m), widened if none is free", range=(0.05, 5.0)),
         "lambda_v": Param(float, 1.0, "lambda_v of eq. (subgoal) for the revisit point (m)", range=(0.0, 100.0)),
@@ -165,16 +169,22 @@ class RevisitSubgoal(ExecutiveLeaf):
         "region_radius": Param(float, 0.4, "a point within this of a region's centre is in it (m)", range=(0.0, 5.0)),
     }
     READS = ("/memory/pcm", "/obs/step", "/map/nav", "/episode/stack", "/exec/visited",
-             "/exec/failed_regions")
+             "/exec/failed_regions", "/plan/subgoal", "/plan/subgoal_kind")
     WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
 
     def update(self) -> Status:
         mem = self.memory()
-        if mem is None:
+        if mem is None or len(mem) == 0:
             return NO
-        i = mem.revisit(self.read("/obs/step"), self.p.after)
-        if i < 0:
+        ok = mem.revisitable(self.read("/obs/step"), self.p.after, self.p.min_frames)
+        if not ok.any():
             return NO
+        i = int(np.argmax(np.where(ok, mem.pi, -np.inf)))
+        current = self.read_or("/plan/subgoal", None)
+        if current is not None and self.read_or("/plan/subgoal_kind", None) == "revisit":
+            near = np.where(ok, np.linalg.norm(mem.mu - np.asarray(current, dtype=float)[:2], axis=1), np.inf)
+            if near.min() <= self.p.keep_radius:
+                i = int(np.argmin(near))
         goal = mem.dock_of(i)
         if goal is None:
             goal = docking_point(self.nav_query(), mem.mu[i], self.p.dock_r_min, self.p.dock_r_max,

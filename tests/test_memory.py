@@ -227,9 +227,12 @@ def test_failed_candidate_recovers_after_cooldown_with_new_support_until_max_fai
 
 def test_revisit_picks_where_the_target_was_seen_that_may_still_come_back():
     mem = CandidateMemory(PCMConfig(cooldown=5, max_failures=2))
-    obs(mem, 0, (1.0, 1.0, True, 0.9, 0.5), (5.0, 5.0, True, 0.5, 0.2), (-5.0, 0.0, True, 0.4, 0.1))
+    rows = ((1.0, 1.0, True, 0.9, 0.5), (5.0, 5.0, True, 0.5, 0.2), (-5.0, 0.0, True, 0.4, 0.1))
+    obs(mem, 0, *rows)
+    assert mem.revisit(1, after=50) == -1                # seen once each: hallucinations, maybe
+    obs(mem, 1, *rows)
     assert list(np.argsort(-mem.pi)) == [0, 1, 2]
-    assert mem.revisit(1, after=50) == 0                 # highest pi, never visited
+    assert mem.revisit(2, after=50) == 0                 # highest pi, never visited
     mem.mark_failed(0, 2)                                # 0 cools down until u = 7
     assert mem.revisit(3, after=50, exclude=1) == 2
     mem.observe_agent(np.array([5.0, 4.8]), 4)           # the agent went to 1 and 2
@@ -239,6 +242,7 @@ def test_revisit_picks_where_the_target_was_seen_that_may_still_come_back():
     assert mem.revisit(56, after=50) == 1                # below the unfailed ones)
     mem.mark_failed(0, 60)                               # failed for good (max_failures)
     assert mem.revisit(200, after=50, exclude=1) == 2
+    assert mem.revisitable(200, after=50).tolist() == [False, True, True]
     assert CandidateMemory().revisit(0, after=50) == -1
 
 

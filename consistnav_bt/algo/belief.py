@@ -7,7 +7,9 @@ applies them to every candidate at once:
 - eq. (belief_update): :func:`belief_update` (confidence, asymmetric) and
   :func:`negative_update` (negative evidence);
 - eq. (consistency): :func:`consistency_score`, with :func:`failure_penalty` as phi;
-- the confidence tiers (high 0.7-1.0, medium 0.4-0.7, low 0-0.4): :func:`confidence_tier`.
+- the confidence tiers (high 0.7-1.0, medium 0.4-0.7, low 0-0.4): :func:`confidence_tier`;
+- what counts as an observation of a target hypothesis at all: :func:`observations` (the
+  target's look-alike group only).
 
 >>> float(belief_update(0.0, 1.0, 0.35)), round(float(belief_update(0.5, 0.0, 0.35)), 3)
 (0.35, 0.458)
@@ -16,6 +18,8 @@ applies them to every candidate at once:
 from __future__ import annotations
 
 import numpy as np
+
+from consistnav_bt.task import lookalike_group
 
 #: Confidence tiers of Sec. 3.3: low [0, 0.4), medium [0.4, 0.7), high [0.7, 1.0].
 TIER_LOW, TIER_MEDIUM, TIER_HIGH = 0, 1, 2
@@ -72,3 +76,34 @@ def confidence_tier(c_hat):
     """The confidence tier of Sec. 3.3: 0 low [0, 0.4), 1 medium [0.4, 0.7), 2 high [0.7, 1]."""
     c = np.asarray(c_hat)
     return (c >= TIER_MEDIUM_AT).astype(np.int8) + (c >= TIER_HIGH_AT).astype(np.int8)
+
+
+def observations(detections, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """This step's evidence about ``target`` as the arrays :meth:`CandidateMemory.update` takes.
+
+    Only the target's look-alike group (:func:`consistnav_bt.task.lookalike_group`) speaks
+    about a target hypothesis: a target detection is evidence for the candidate it joins, a
+    look-alike's (what the object may really be) against it; any other label (a table beside
+    the chair) is dropped, and so are detections without a world ``position``. Returns
+    ``(positions (K, 2), is_target (K,), scores (K,), itm (K,))``.
+
+    >>> from consistnav_bt.interfaces import Detection
+    >>> dets = [Detection("sofa", 0.8, (0, 0, 1, 1), position=np.array([1.0, 0.0])),
+    ...         Detection("bed", 0.7, (0, 0, 1, 1), position=np.array([1.2, 0.0])),
+    ...         Detection("table", 0.9, (0, 0, 1, 1), position=np.array([1.4, 0.0]))]
+    >>> observations(dets, "sofa")[1].tolist()          # the table says nothing about a sofa
+    [True, False]
+    """
+    group = lookalike_group(target)
+    pos, tgt, sc, it = [], [], [], []
+    for det in detections or ():
+        p = det.position
+        if p is None or det.category not in group:
+            continue
+        pos.append((float(p[0]), float(p[1])))
+        tgt.append(det.category == target)
+        sc.append(float(det.score))
+        it.append(float(det.itm))
+    if not pos:
+        return np.zeros((0, 2)), np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
+    return np.asarray(pos), np.asarray(tgt, dtype=bool), np.asarray(sc), np.asarray(it)

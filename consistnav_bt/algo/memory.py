@@ -29,7 +29,7 @@ How an observation counts (the paper leaves the encoding of ``y_t`` open):
   (belief_update) with ``y_t = 0`` (``c_hat -= 0.12 alpha``). It never moves a centre and
   never founds a candidate. Any other label says nothing about a target hypothesis - a
   table beside a chair is a table, not a vote against the chair - and is dropped by
-  :func:`observations` before the memory sees it.
+  :func:`~consistnav_bt.algo.belief.observations` before the memory sees it.
 * counts and belief move **at most once per candidate per step** (the highest-scored
   observation of the step wins; further ones of the same step only smooth the position),
   so ``m_plus`` counts frames, not boxes.
@@ -58,8 +58,7 @@ import numpy as np
 from consistnav_bt.algo.belief import (  # noqa: F401 (the equations, re-exported with the memory)
     NEGATIVE_RATE, TIER_HIGH, TIER_HIGH_AT, TIER_LOW, TIER_MEDIUM, TIER_MEDIUM_AT, TIER_NAMES,
     belief_update, confidence_tier, consistency_score, failure_penalty, negative_update,
-    position_update)
-from consistnav_bt.task import lookalike_group
+    observations, position_update)
 
 # --------------------------------------------------------------------------------------
 # Configuration
@@ -429,28 +428,29 @@ class CandidateMemory:
         order = ids[np.argsort(-pi[ids], kind="stable")]
         return order if k is None else order[:k]
 
-    def revisit(self, t: int, after: int, exclude: int | None = None) -> int:
-        """Where the target was seen and is worth looking at again: the candidate of highest
-        pi that may still come back, or -1.
+    def revisitable(self, t: int, after: int, min_frames: int = 2) -> np.ndarray:
+        """Bool mask: where the target was seen and is worth looking at again.
 
-        Every candidate was founded by a target detection: the memory *is* the list of places
-        the target was seen. One may come back if it has not failed for good (``fail_count <
-        max_failures``) and its cooldown is over (``t >= u``); it is worth a revisit if the
-        agent has not been near it (``visit_radius``) for ``after`` steps: a frozen or
-        non-viable candidate comes back only on new frames, which need the agent to look.
-        ``exclude`` skips one id.
-        """
+        The memory *is* the list of places the target was seen. A candidate is worth a
+        revisit if seen in ``min_frames`` frames (no one-frame hallucination), able to come
+        back (failed fewer than ``max_failures`` times, ``t >= u``) and not near the agent
+        (``visit_radius``) for ``after`` steps: a frozen or non-viable candidate comes back
+        only on new frames, which need the agent to look."""
         n, cfg, d = self._n, self.config, self._data
-        if n == 0:
-            return -1
         visit = d["last_visit"][:n]
-        ok = ((d["fail_count"][:n] < cfg.max_failures) & (t >= d["u"][:n])
-              & ((visit < 0) | (t - visit > after)))
-        if exclude is not None and 0 <= exclude < n:
+        return ((d["m_plus"][:n] >= min_frames) & (d["fail_count"][:n] < cfg.max_failures)
+                & (t >= d["u"][:n]) & ((visit < 0) | (t - visit > after)))
+
+    def revisit(self, t: int, after: int, min_frames: int = 2, exclude: int | None = None) -> int:
+        """The :meth:`revisitable` candidate of highest pi (``exclude`` skips one), or -1."""
+        if self._n == 0:
+            return -1
+        ok = self.revisitable(t, after, min_frames)
+        if exclude is not None and 0 <= exclude < self._n:
             ok[exclude] = False
         if not ok.any():
             return -1
-        return int(np.argmax(np.where(ok, d["pi"][:n], -np.inf)))
+        return int(np.argmax(np.where(ok, self._data["pi"][: self._n], -np.inf)))
 
     # -- failure and recovery (Sec. 3.5) -------------------------------------------------
     def penalize(self, i: int, z: float, t: int) -> None:
@@ -566,34 +566,3 @@ class CandidateMemory:
 
     def __repr__(self) -> str:
         return f"CandidateMemory({self._n} candidates, capacity {self._cap})"
-
-
-def observations(detections, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """This step's evidence about ``target`` as the arrays :meth:`CandidateMemory.update` takes.
-
-    Only the target's look-alike group (:func:`consistnav_bt.task.lookalike_group`) speaks
-    about a target hypothesis: a target detection is evidence for the candidate it joins, a
-    look-alike's (what the object may really be) against it; any other label (a table beside
-    the chair) is dropped, and so are detections without a world ``position``. Returns
-    ``(positions (K, 2), is_target (K,), scores (K,), itm (K,))``.
-
-    >>> from consistnav_bt.interfaces import Detection
-    >>> dets = [Detection("sofa", 0.8, (0, 0, 1, 1), position=np.array([1.0, 0.0])),
-    ...         Detection("bed", 0.7, (0, 0, 1, 1), position=np.array([1.2, 0.0])),
-    ...         Detection("table", 0.9, (0, 0, 1, 1), position=np.array([1.4, 0.0]))]
-    >>> observations(dets, "sofa")[1].tolist()          # the table says nothing about a sofa
-    [True, False]
-    """
-    group = lookalike_group(target)
-    pos, tgt, sc, it = [], [], [], []
-    for det in detections or ():
-        p = det.position
-        if p is None or det.category not in group:
-            continue
-        pos.append((float(p[0]), float(p[1])))
-        tgt.append(det.category == target)
-        sc.append(float(det.score))
-        it.append(float(det.itm))
-    if not pos:
-        return np.zeros((0, 2)), np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
-    return np.asarray(pos), np.asarray(tgt, dtype=bool), np.asarray(sc), np.asarray(it)
