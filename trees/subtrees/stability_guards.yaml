@@ -11,7 +11,9 @@
 #                      SUCCESS survives (AntiSpin never proposes STOP).
 #   4. AntiSpin        last, so that EVERY pure turn - the planner's, a recovery's, and a
 #                      heading-reset turn VerifiedStop substitutes for a STOP - counts
-#                      against the spin budget B_spin.
+#                      against the spin budget B_spin. (Except the turns that face the
+#                      candidate at a VERIFY viewpoint, /plan/subgoal_kind "face": looking
+#                      at it is not spinning, and VERIFY's looks x views bound them.)
 # Reordering changes behaviour without code: with AntiSpin first (the paper's listing
 # order, trees/variants/consistnav_antispin_first.yaml) the turns the later guards substitute
 # are not bounded - a planner that keeps proposing STOP makes the agent spin in place
