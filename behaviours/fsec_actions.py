@@ -60,8 +60,10 @@ class NextVerifyView(ExecutiveLeaf):
     """VERIFY from several sides: move on to another viewpoint around i*.
 
     When the current view is over without the gate passing (``VerifyViewDone``), a view is
-    left (fewer than ``views`` used) and the docking point has been reached (``d_best <=
-    r_stop``, the gate's distance term), choose the next viewpoint with
+    left (fewer than ``views`` used), the docking point has been reached (``d_best <=
+    r_stop``, the gate's distance term) and the candidate's ITM history ``iota_bar`` is at
+    least ``tau_itm`` (the gate's ITM threshold; see :func:`executive.another_view`), choose
+    the next viewpoint with
     :func:`stability.view_point`: a free, reachable point ``view_r_min..view_r_max`` from the
     candidate's centre mu whose bearing from mu differs by at least ``view_change_deg`` from
     every view so far (the docking point is view 0) - the nearest such point to the agent.
@@ -86,6 +88,7 @@ class NextVerifyView(ExecutiveLeaf):
         "view_r_min": Param(float, 0.9, "viewpoints lie at least this far from the candidate's centre (m)", range=(0.0, 5.0)),
         "view_r_max": Param(float, 1.3, "viewpoints lie at most this far from the centre (m), widened if no side is free", range=(0.05, 10.0)),
         "r_stop": Param(float, 0.28, "the docking point counts as reached when d_best is at most this (m); the tree passes r_stop", range=(0.0, 5.0)),
+        "tau_itm": Param(float, 0.12, "another view only for a candidate whose ITM history iota_bar is at least this; the tree passes tau_itm", range=(0.0, 1.0)),
         "lambda_f": Param(float, 2.0, "cost of a viewpoint in a failed region F_t (m)", range=(0.0, 100.0)),
         "region_radius": Param(float, 0.4, "a point within this of a failed region's centre is in it (m)", range=(0.0, 5.0)),
     }
@@ -97,8 +100,11 @@ class NextVerifyView(ExecutiveLeaf):
         mem, i, pursuit = self.memory(), self.read("/exec/active"), self.pursuit()
         if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i:
             return NO
-        if not fsec.another_view(pursuit.view, self.p.views, pursuit.d_best, self.p.r_stop):
-            self.feedback_message = f"no view left ({pursuit.view + 1} of {self.p.views} used, d_best {pursuit.d_best:.2f} m)"
+        iota = float(mem.iota_bar[i])
+        if not fsec.another_view(pursuit.view, self.p.views, pursuit.d_best, self.p.r_stop, iota,
+                                 self.p.tau_itm):
+            self.feedback_message = (f"no view left ({pursuit.view + 1} of {self.p.views} used, "
+                                     f"d_best {pursuit.d_best:.2f} m, iota_bar {iota:.2f})")
             return NO
         found = view_point(self.nav_query(), mem.mu[i], self.p.view_r_min, self.p.view_r_max,
                            pursuit.bearings, math.radians(self.p.view_change_deg),

@@ -79,6 +79,26 @@ def test_failover_predicates():
     assert not fsec.can_return_to("FINAL_APPROACH")
 
 
+def test_verify_view_predicates():
+    # a view is over after `looks` looks or `budget` steps
+    assert fsec.view_done(8, 8, 3, 30) and fsec.view_done(0, 8, 30, 30)
+    assert not fsec.view_done(7, 8, 29, 30)
+    # another view: one left, the docking point reached, ITM history at least tau_itm
+    assert fsec.another_view(0, 3, 0.1, 0.28, 0.3, 0.12)
+    assert not fsec.another_view(2, 3, 0.1, 0.28, 0.3, 0.12)          # the third was the last
+    assert not fsec.another_view(0, 3, 0.5, 0.28, 0.3, 0.12)          # never at the dock
+    assert not fsec.another_view(0, 3, 0.1, 0.28, 0.05, 0.12)         # ITM says no
+    p = Pursuit()
+    p.restart(3, 10)
+    p.begin_views(12, 11, 0.5)
+    assert (p.view, p.view_xy, p.bearings, p.verify_entered) == (0, None, [0.5], 11)
+    p.looked = 8
+    p.next_view(20, (1.0, 2.0), 2.1)
+    assert (p.view, p.view_xy, p.view_started, p.looked, p.bearings) == (1, (1.0, 2.0), 20, 0, [0.5, 2.1])
+    p.restart(4, 30)
+    assert p.view == 0 and p.bearings == [] and p.verify_entered == -1
+
+
 def test_pursuit_tracks_d_best_and_improvement_by_eps():
     p = Pursuit()
     p.restart(3, 10)

@@ -386,3 +386,13 @@ def test_search_after_a_rejection_prefers_a_frontier_away_from_it(trees, seed):
     goal = next(g for s, kind, g in log[failed_at:] if s == "SEARCH" and kind == "frontier")
     assert math.hypot(goal[0] + 5.0, goal[1]) < 0.1                  # the far frontier first
     assert r.stopped and r.final_state == "SUCCESS"
+
+
+def test_verify_takes_another_view_only_when_the_itm_history_supports_the_candidate(trees):
+    # the same chair hidden from its docking point, but with a wall's image-text score (0.05,
+    # below tau_itm): looking again from other sides would only pile up hallucinations there
+    r = Harness(unseen_at_dock_script(1, itm=0.05)).run(trees["full"])
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "VERIFY")
+    assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")
+    assert "views" not in blackboard.storage()["/exec/counters"]

@@ -206,11 +206,16 @@ def view_done(looked: int, looks: int, view_steps: int, budget: int) -> bool:
     return looked >= looks or view_steps >= budget
 
 
-def another_view(view: int, views: int, d_best: float, r_stop: float) -> bool:
-    """VERIFY may move to one more viewpoint: fewer than ``views`` used so far, and the
-    docking point has been reached (``d_best <= r_stop``) - otherwise the gate's distance
-    term cannot hold whatever the agent sees, and more views would only delay the failure."""
-    return view + 1 < views and d_best <= r_stop
+def another_view(view: int, views: int, d_best: float, r_stop: float, iota_bar: float = 1.0,
+                 tau_itm: float = 0.0) -> bool:
+    """VERIFY may move to one more viewpoint: fewer than ``views`` used so far; the docking
+    point has been reached (``d_best <= r_stop``) - otherwise the gate's distance term cannot
+    hold whatever the agent sees, and more views would only delay the failure; and the
+    candidate's ITM history supports it (``iota_bar >= tau_itm``, the gate's own ITM
+    threshold) - another side is worth a look for a target the docking point could not see,
+    not for a hypothesis whose image-text evidence is already against it: the longer the
+    agent looks at one spot, the more one-frame hallucinations pile up there."""
+    return view + 1 < views and d_best <= r_stop and iota_bar >= tau_itm
 
 
 # -- FINAL_APPROACH -> SUCCESS ---------------------------------------------------------

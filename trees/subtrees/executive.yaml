@@ -6,8 +6,9 @@
 #   Q_commit -> FAILOVER -> Q_return                                          eq. (failure_route)
 #
 # VERIFY looks from several sides: at the docking point, then (while the gate has not
-# passed) at up to views - 1 more viewpoints round the candidate, `looks` steps each, each
-# view within verify_budget steps; only a candidate confirmed from no side is failed.
+# passed, and the candidate's ITM history is at least tau_itm) at up to views - 1 more
+# viewpoints round the candidate, `looks` steps each, each view within verify_budget steps;
+# only a candidate confirmed from no side is failed.
 #
 # Inside a branch the edges are tried in order and the first that holds fires; "Success"
 # closes each edge list so that the branch goes on to its subgoal when no edge fires.
@@ -130,7 +131,7 @@ root:
                         - VerifyViewDone: {looks: $looks, budget: $verify_budget}
                         - NextVerifyView: {views: $views, view_change_deg: $view_change_deg,
                                            view_r_min: $view_r_min, view_r_max: $view_r_max,
-                                           r_stop: $r_stop}
+                                           r_stop: $r_stop, tau_itm: $tau_itm}
                   - sequence:            # not confirmed from any side: the candidate failed
                       name: verify_timeout
                       children:
