@@ -13,7 +13,8 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.algo.stability import escape_subgoal, turn_toward
+from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores,
+                                          turn_toward)
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
 
@@ -24,7 +25,9 @@ class CandidateSubgoal(ExecutiveLeaf):
     """The candidate-conditioned subgoal gamma_t* of eq. (subgoal): i*'s docking point.
 
     Writes ``/plan/subgoal`` (the docking point, or the centre mu until one is chosen) and
-    ``/plan/subgoal_kind`` (``kind``). FAILURE without an active candidate.
+    ``/plan/subgoal_kind`` (``kind``). With ``kind: verify``, once VERIFY has moved on to
+    another viewpoint (``NextVerifyView``), the subgoal is that viewpoint
+    (``/exec/pursuit.view_xy``). FAILURE without an active candidate.
 
     Usage in YAML::
 
@@ -33,15 +36,19 @@ class CandidateSubgoal(ExecutiveLeaf):
 
     PARAMS = {"kind": Param(str, "approach", "the intent written to /plan/subgoal_kind",
                             choices=("approach", "verify", "dock"))}
-    READS = ("/memory/pcm", "/exec/active")
+    READS = ("/memory/pcm", "/exec/active", "/exec/pursuit")
     WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
 
     def update(self) -> Status:
         mem, i = self.memory(), self.read("/exec/active")
         if mem is None or not 0 <= i < len(mem):
             return NO
-        dock = mem.dock_of(i)
-        self.write("/plan/subgoal", dock if dock is not None else mem.mu[i].copy())
+        goal = mem.dock_of(i)
+        if self.p.kind == "verify":
+            pursuit = self.pursuit()
+            if pursuit.candidate == i and pursuit.view_xy is not None:
+                goal = np.asarray(pursuit.view_xy, dtype=float)
+        self.write("/plan/subgoal", goal if goal is not None else mem.mu[i].copy())
         self.write("/plan/subgoal_kind", self.p.kind)
         return OK
 
@@ -71,6 +78,126 @@ class RecoverySubgoal(Leaf):
         return OK
 
 
+class SearchFrontierSubgoal(Leaf):
+    """SEARCH's frontier, somewhere new after a rejection: ``/plan/subgoal`` = the waypoint
+    of the frontier of highest :func:`stability.frontier_scores`, kind ``frontier``.
+
+    The stack's ``FrontierSubgoal`` score (value map minus ``distance_weight`` per metre of
+    planner distance) minus ``lambda_r`` for a frontier within ``reject_radius`` of a failed
+    region F_t (``/exec/failed_regions``: rejected candidates' centres and the places a
+    recovery started), so after a candidate is rejected the next frontier is away from it
+    (the value map is still high round a rejected look-alike). With F_t empty it chooses
+    exactly as ``FrontierSubgoal``, whose keep-the-current-frontier rule it shares (keep
+    while a frontier lies within ``keep_radius`` of it, the agent is farther than
+    ``reach_radius`` and nothing beats it by ``hysteresis``). FAILURE when no frontier is
+    reachable, after writing ``/plan/subgoal`` = None and kind ``none``.
+
+    Usage in YAML::
+
+        - selector: [SearchFrontierSubgoal: {lambda_r: 0.3, reject_radius: 2.0}, RecoverySubgoal]
+    """
+
+    PARAMS = {
+        "distance_weight": Param(float, 0.03, "score penalty per metre of planner distance", range=(0.0, None)),
+        "hysteresis": Param(float, 0.05, "score margin a new frontier needs to replace the current one", range=(0.0, None)),
+        "reach_radius": Param(float, 0.5, "metres: the current frontier subgoal counts as reached", range=(0.0, None)),
+        "keep_radius": Param(float, 0.75, "metres: a frontier this close to the current subgoal is the same frontier", range=(0.0, None)),
+        "lambda_r": Param(float, 0.3, "score penalty of a frontier near a failed region (value-map units; 0.3 = 10 m of detour)", range=(0.0, None)),
+        "reject_radius": Param(float, 2.0, "metres: a frontier this close to a failed region is near it", range=(0.0, None)),
+    }
+    READS = ("/map/frontiers", "/obs/pose", "/plan/subgoal", "/plan/subgoal_kind", "/exec/failed_regions")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        frontiers = [f for f in self.read_or("/map/frontiers", []) or [] if np.isfinite(f.distance)]
+        if not frontiers:
+            self.write("/plan/subgoal", None)
+            self.write("/plan/subgoal_kind", "none")
+            self.feedback_message = "no reachable frontier"
+            return NO
+        wps = np.array([f.waypoint for f in frontiers], dtype=float)
+        score = frontier_scores([f.value for f in frontiers], [f.distance for f in frontiers], wps,
+                                self.read_or("/exec/failed_regions", None), self.p.distance_weight,
+                                self.p.lambda_r, self.p.reject_radius)
+        best = int(np.argmax(score))
+        current = self.read_or("/plan/subgoal", None)
+        if current is not None and self.read_or("/plan/subgoal_kind", "none") == "frontier":
+            current = np.asarray(current, float)
+            near = np.linalg.norm(wps - current, axis=1)
+            k = int(np.argmin(near))
+            pose = np.asarray(self.read("/obs/pose"), float)
+            if near[k] <= self.p.keep_radius and np.linalg.norm(pose[:2] - current) > self.p.reach_radius \
+                    and score[best] <= score[k] + self.p.hysteresis:
+                best = k
+        self.write("/plan/subgoal", wps[best].copy())
+        self.write("/plan/subgoal_kind", "frontier")
+        self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"
+        return OK
+
+
+class RevisitSubgoal(ExecutiveLeaf):
+    """Go back to where the target was seen: the subgoal is the docking point of the
+    candidate :meth:`CandidateMemory.revisit` picks (kind ``revisit``); FAILURE if none.
+
+    In SEARCH after the frontiers are exhausted (between ``FrontierSubgoal`` and the
+    aimless ``RecoverySubgoal``) this is what keeps a failover from forgetting: a candidate
+    failed by a verification that could not see it, or one the detector labelled a
+    look-alike as often as the target, gets new frames only if the agent looks again, so
+    the agent returns to the best place target detections were seen (highest pi among the
+    candidates seen in ``min_frames`` frames that may still come back: not failed for good,
+    cooldown over) that it has not been near for ``after`` steps, and keeps going there
+    until it has been near it (the candidate whose centre lies within ``keep_radius`` of the
+    current revisit subgoal stays the goal while it is revisitable). New evidence there
+    makes the candidate viable again and SEARCH re-commits to it through SUSPECT. (Until this was fixed the agent wandered
+    1 m at a time once the frontiers were gone: 227-322 of the SEARCH steps of the four
+    no-STOP episodes of val's first 20, e.g. ``apartment-0118-e00``, which never returned
+    to the chair it had failed.)
+
+    Usage in YAML::
+
+        - selector: [SearchFrontierSubgoal, RevisitSubgoal: {after: 100}, RecoverySubgoal]
+    """
+
+    PARAMS = {
+        "after": Param(int, 100, "a candidate the agent was near within this many steps is not revisited yet", range=(0, 100000)),
+        "min_frames": Param(int, 2, "only candidates seen in at least this many target frames are revisited", range=(1, 1000)),
+        "keep_radius": Param(float, 1.5, "the current revisit goal is kept while a revisitable candidate's centre lies within this of it (m)", range=(0.0, 10.0)),
+        "dock_r_min": Param(float, 0.5, "the revisit point lies at least this far from the candidate's centre (m)", range=(0.0, 5.0)),
+        "dock_r_max": Param(float, 0.85, "... and at most this (m), widened if none is free", range=(0.05, 5.0)),
+        "lambda_v": Param(float, 1.0, "lambda_v of eq. (subgoal) for the revisit point (m)", range=(0.0, 100.0)),
+        "lambda_f": Param(float, 2.0, "lambda_f of eq. (subgoal) for the revisit point (m)", range=(0.0, 100.0)),
+        "region_radius": Param(float, 0.4, "a point within this of a region's centre is in it (m)", range=(0.0, 5.0)),
+    }
+    READS = ("/memory/pcm", "/obs/step", "/map/nav", "/episode/stack", "/exec/visited",
+             "/exec/failed_regions", "/plan/subgoal", "/plan/subgoal_kind")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+
+    def update(self) -> Status:
+        mem = self.memory()
+        if mem is None or len(mem) == 0:
+            return NO
+        ok = mem.revisitable(self.read("/obs/step"), self.p.after, self.p.min_frames)
+        if not ok.any():
+            return NO
+        i = int(np.argmax(np.where(ok, mem.pi, -np.inf)))
+        current = self.read_or("/plan/subgoal", None)
+        if current is not None and self.read_or("/plan/subgoal_kind", None) == "revisit":
+            near = np.where(ok, np.linalg.norm(mem.mu - np.asarray(current, dtype=float)[:2], axis=1), np.inf)
+            if near.min() <= self.p.keep_radius:
+                i = int(np.argmin(near))
+        goal = mem.dock_of(i)
+        if goal is None:
+            goal = docking_point(self.nav_query(), mem.mu[i], self.p.dock_r_min, self.p.dock_r_max,
+                                 self.read("/exec/visited"), self.read("/exec/failed_regions"),
+                                 self.p.lambda_v, self.p.lambda_f, self.p.region_radius)
+        if goal is None:
+            return NO
+        self.write("/plan/subgoal", np.asarray(goal, dtype=float))
+        self.write("/plan/subgoal_kind", "revisit")
+        self.feedback_message = f"revisit candidate {i} at ({goal[0]:.2f}, {goal[1]:.2f})"
+        return OK
+
+
 class HoldPosition(Leaf):
     """Subgoal = where the agent is (``kind: none``): nothing left to reach (SUCCESS).
 
@@ -89,7 +216,8 @@ class HoldPosition(Leaf):
 
 
 class FaceCandidateAtDock(ExecutiveLeaf):
-    """At the docking point in VERIFY (and FINAL_APPROACH): hold position and face i*.
+    """At the verification viewpoint in VERIFY (and the docking point in FINAL_APPROACH):
+    hold position and face i*.
 
     VERIFY is close-range verification (Sec. 3.4): once the agent is at i*'s docking point
     the evidence of eq. (verified_gate) - hits h_t, kappa_t, m+, ITM - has to come from the
@@ -104,7 +232,13 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     stays in the 79-degree field of view while the window fills, and its position - hence
     d_best <= r_stop and the Docked check of FINAL_APPROACH - does not change. It writes
     ``/plan/subgoal_kind = "face"``, which tells AntiSpin these turns are looking at the
-    candidate, not spinning. Farther than ``r_hold`` (or in any other state) it changes
+    candidate, not spinning (they are bounded by VERIFY's ``looks`` per viewpoint instead).
+    In VERIFY the place to hold is the current *viewpoint*: the docking point first, then
+    the viewpoints ``NextVerifyView`` moves to (``/exec/pursuit.d_view``); each step held
+    there in VERIFY with mu within ``facing_deg`` of the heading (in the camera's view: its
+    half field of view is 39.5 degrees) counts one look (``/exec/pursuit.looked``), which
+    ``VerifyViewDone`` compares with ``looks``; the turns that bring mu into view first do
+    not count (at most a half turn). Farther than ``r_hold`` (or in any other state) it changes
     nothing. Always SUCCESS.
 
     Usage in YAML::
@@ -115,22 +249,31 @@ class FaceCandidateAtDock(ExecutiveLeaf):
         - subtree: guards
     """
 
-    PARAMS = {"r_hold": Param(float, 0.28, "within this planner distance of the docking point (m) VERIFY and FINAL_APPROACH hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0))}
+    PARAMS = {
+        "r_hold": Param(float, 0.28, "within this planner distance of the viewpoint (m) VERIFY (and FINAL_APPROACH, of the docking point) hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0)),
+        "facing_deg": Param(float, 30.0, "a step held with the candidate's centre within this of the heading (deg) counts as a look", range=(0.0, 180.0)),
+    }
     READS = ("/exec/state", "/exec/active", "/exec/pursuit", "/memory/pcm", "/obs/pose")
     WRITES = ("/plan/proposed_action", "/plan/subgoal_kind")
 
     def update(self) -> Status:
-        if self.read("/exec/state") not in (states.VERIFY, states.FINAL_APPROACH):
+        state = self.read("/exec/state")
+        if state not in (states.VERIFY, states.FINAL_APPROACH):
             return OK
         mem, i = self.memory(), self.read("/exec/active")
         pursuit = self.pursuit()
-        if (mem is None or not 0 <= i < len(mem) or pursuit.candidate != i
-                or not pursuit.d_now <= self.p.r_hold):
+        verifying = state == states.VERIFY
+        d = pursuit.d_view if verifying else pursuit.d_now
+        if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i or not d <= self.p.r_hold:
             return OK
-        action = turn_toward(self.read("/obs/pose"), mem.mu[i])
+        pose = self.read("/obs/pose")
+        action = turn_toward(pose, mem.mu[i])
         self.write("/plan/proposed_action", action)
         self.write("/plan/subgoal_kind", "face")
-        self.feedback_message = f"at the docking point (d_now {pursuit.d_now:.2f} m): {action} to face candidate {i}"
+        if verifying and facing(pose, mem.mu[i], self.p.facing_deg):
+            pursuit.looked += 1
+        self.feedback_message = (f"at viewpoint {pursuit.view if verifying else 'dock'} ({d:.2f} m): "
+                                 f"{action} to face candidate {i}")
         return OK
 
 

@@ -225,6 +225,27 @@ def test_failed_candidate_recovers_after_cooldown_with_new_support_until_max_fai
     assert mem.f[0] == 1                                # two failures: frozen for good
 
 
+def test_revisit_picks_where_the_target_was_seen_that_may_still_come_back():
+    mem = CandidateMemory(PCMConfig(cooldown=5, max_failures=2))
+    rows = ((1.0, 1.0, True, 0.9, 0.5), (5.0, 5.0, True, 0.5, 0.2), (-5.0, 0.0, True, 0.4, 0.1))
+    obs(mem, 0, *rows)
+    assert mem.revisit(1, after=50) == -1                # seen once each: hallucinations, maybe
+    obs(mem, 1, *rows)
+    assert list(np.argsort(-mem.pi)) == [0, 1, 2]
+    assert mem.revisit(2, after=50) == 0                 # highest pi, never visited
+    mem.mark_failed(0, 2)                                # 0 cools down until u = 7
+    assert mem.revisit(3, after=50, exclude=1) == 2
+    mem.observe_agent(np.array([5.0, 4.8]), 4)           # the agent went to 1 and 2
+    mem.observe_agent(np.array([-5.0, 0.2]), 5)
+    assert mem.revisit(6, after=50) == -1                # 0 still cooling down
+    assert mem.revisit(7, after=50) == 0                 # then it may come back (ranked by pi,
+    assert mem.revisit(56, after=50) == 1                # below the unfailed ones)
+    mem.mark_failed(0, 60)                               # failed for good (max_failures)
+    assert mem.revisit(200, after=50, exclude=1) == 2
+    assert mem.revisitable(200, after=50).tolist() == [False, True, True]
+    assert CandidateMemory().revisit(0, after=50) == -1
+
+
 def test_penalize_is_a_partial_failure():
     mem = CandidateMemory()
     obs(mem, 0, (1.0, 1.0, True, 0.8, 0.5))
@@ -267,8 +288,21 @@ def test_snapshot_is_a_small_table_by_priority():
 
 
 def test_observations_from_detections():
-    dets = [Detection("chair", 0.8, (0, 0, 1, 1), itm=0.3, position=np.array([1.0, 2.0])),
-            Detection("sofa", 0.5, (0, 0, 1, 1), itm=0.1, position=np.array([3.0, 2.0])),
-            Detection("chair", 0.9, (0, 0, 1, 1), itm=0.3, position=None)]
-    pos, tgt, sc, itm = observations(dets, "chair")
+    dets = [Detection("sofa", 0.8, (0, 0, 1, 1), itm=0.3, position=np.array([1.0, 2.0])),
+            Detection("armchair", 0.5, (0, 0, 1, 1), itm=0.1, position=np.array([3.0, 2.0])),
+            Detection("sofa", 0.9, (0, 0, 1, 1), itm=0.3, position=None)]
+    pos, tgt, sc, itm = observations(dets, "sofa")
     assert pos.shape == (2, 2) and list(tgt) == [True, False] and list(sc) == [0.8, 0.5]
+
+
+def test_observations_keep_only_the_targets_lookalike_group():
+    # evidence about a chair hypothesis comes from "chair" only (chair has no look-alikes); a
+    # table, a sofa or a cabinet beside it says nothing about it. For a sofa, the other
+    # members of its group (bed, armchair, bench) count against it; a table never does.
+    dets = [Detection(c, 0.8, (0, 0, 1, 1), itm=0.2, position=np.array([float(k), 0.0]))
+            for k, c in enumerate(("chair", "table", "sofa", "bed", "cabinet", "armchair"))]
+    pos, tgt, _, _ = observations(dets, "chair")
+    assert pos[:, 0].tolist() == [0.0] and tgt.tolist() == [True]
+    pos, tgt, _, _ = observations(dets, "sofa")
+    assert pos[:, 0].tolist() == [2.0, 3.0, 5.0] and tgt.tolist() == [True, False, False]
+    assert len(observations(dets, "toilet")[0]) == 0

@@ -134,8 +134,15 @@ def blocked_script():
 
 
 def test_blocked_approach_triggers_stall_then_failover(trees):
+    frozen = {}                                           # step -> the chair's flag f
+
+    def on_tick(step, store):
+        mem = store.get("/memory/pcm")
+        if mem is not None and len(mem):
+            frozen[step] = int(mem.f[0])
+
     h = Harness(blocked_script())
-    r = h.run(trees["full"])
+    r = h.run(trees["full"], on_tick=on_tick)
     stalls = events("StallDetector")
     assert stalls and stalls[0]["response"] == "recovery"           # a strong candidate: escape first
     p = path(r)
@@ -145,7 +152,9 @@ def test_blocked_approach_triggers_stall_then_failover(trees):
     assert p[i + 1][1] == "SEARCH"                                   # no other candidate
     assert len(h.collisions) > 10 and not r.stopped
     mem = blackboard.storage()["/memory/pcm"]
-    assert mem.f[0] == 1 and not mem.viable(r.steps)[0]
+    failed_at = r.transitions[i]["step"]
+    assert mem.fail_count[0] == 1 and all(frozen[t] == 1 for t in frozen if failed_at <= t < mem.u[0])
+    assert not mem.viable(r.steps)[0]                     # (revisited after u: seen, still not viable)
 
 
 def stop_script():
@@ -240,3 +249,150 @@ HALF_HFOV_DEG = 39.5
 def _heading_error(pose, xy):
     a = math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - pose[2]
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+# -- what counts as evidence about a candidate -----------------------------------------------
+
+def table_beside_chair_script(seed):
+    # a flickering chair with a table 0.5 m beside it that the detector labels "table" every
+    # frame: the table's detections fall within r_m of the chair's candidate
+    return Script(target="chair", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((3.0, 1.5), "chair", p_detect=0.4, score=0.6, itm=0.3),
+        ScriptedObject((3.5, 1.5), "table", p_detect=0.9, score=0.8, itm=0.05)])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_an_unrelated_label_beside_the_target_is_no_evidence_against_it(trees, seed):
+    """Only the target's look-alike group (consistnav_bt.task.LOOKALIKE_GROUPS) speaks about
+    a candidate: a table beside the chair is not a vote against the chair, so the chair's
+    candidate stays viable, is verified and the agent stops at it."""
+    r = Harness(table_beside_chair_script(seed)).run(trees["full"])
+    mem = blackboard.storage()["/memory/pcm"]
+    chair = int(((mem.mu - [3.0, 1.5]) ** 2).sum(axis=1).argmin())
+    assert mem.m_minus[chair] == 0                      # the table's frames did not count
+    assert r.stopped and r.final_state == "SUCCESS"
+
+
+def test_a_lookalike_label_still_counts_against_the_candidate(trees):
+    # a bed labelled "bed" (a look-alike of the target sofa) at the sofa's place: evidence
+    # against the sofa hypothesis, as eq. (belief_update) with y = 0
+    script = Script(target="sofa", seed=1, max_steps=60, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((3.0, 1.5), "sofa", p_detect=0.4, score=0.6, itm=0.3),
+        ScriptedObject((3.3, 1.5), "bed", p_detect=0.9, score=0.8, itm=0.2)])
+    Harness(script).run(trees["full"])
+    mem = blackboard.storage()["/memory/pcm"]
+    assert mem.m_minus.max() > 0
+
+
+# -- VERIFY that can see the candidate, from several sides -----------------------------------
+
+def unseen_at_dock_script(seed, **extra):
+    # a chair that the detector does not see from nearer than 0.8 m (the depth camera's
+    # minimum range hides a small object right beside the agent): from its docking point,
+    # 0.5 m from the centre, it is invisible, and only inside the field of view beyond that
+    obj = dict(p_detect=0.5, score=0.6, itm=0.3, fov_only=True, min_range=0.8)
+    obj.update(extra)
+    return Script(target="chair", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)],
+                  objects=[ScriptedObject((3.0, 1.5), "chair", **obj)])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+def test_verify_looks_from_another_side_when_the_docking_point_cannot_see(trees, seed):
+    """VERIFY that can see the candidate: the face-the-candidate turns are never suppressed
+    by AntiSpin, and a candidate not confirmed from the docking point is looked at from
+    another viewpoint round it (views / looks / view_change_deg of the tree), where the gate
+    passes; FINAL_APPROACH then drives back to the docking point and the agent stops."""
+    views = []
+
+    def on_tick(step, store):
+        p = store.get("/exec/pursuit")
+        if store["/exec/state"] == "VERIFY" and getattr(p, "view_xy", None) is not None:
+            views.append((p.view, p.view_xy, list(p.bearings)))
+
+    r = Harness(unseen_at_dock_script(seed)).run(trees["full"], on_tick=on_tick)
+    assert [t[1:] for t in path(r)][-3:] == [("VERIFY", "verify_radius"), ("FINAL_APPROACH", "verified"),
+                                             ("SUCCESS", "docked")]
+    assert r.stopped and "verify_timeout" not in [t[2] for t in path(r)]
+    assert not [e for e in events("AntiSpin") if e["event"] == "suppressed_face_turn"]
+    assert views and blackboard.storage()["/exec/counters"]["views"] >= 1
+    view, xy, bearings = views[-1]
+    assert math.hypot(xy[0] - 3.0, xy[1] - 1.5) >= 0.8           # farther out than the dock ...
+    seps = [abs((a - b + math.pi) % (2 * math.pi) - math.pi) for a, b in itertools.combinations(bearings, 2)]
+    assert min(seps) >= math.radians(90) - 1e-6                  # ... and from another side
+
+
+def test_verify_gives_up_after_its_views(trees):
+    # a candidate that VERIFY never sees again (detected only until step 30): every view is
+    # tried, then the candidate is failed - VERIFY is bounded by views x verify_budget steps
+    r = Harness(unseen_at_dock_script(1, steps=(0, 30), fov_only=False)).run(trees["full"])
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "VERIFY")
+    assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")
+    assert blackboard.storage()["/exec/counters"].get("views") == 2  # 3 views: the dock + 2
+    assert r.transitions[i + 1]["step"] - r.transitions[i]["step"] <= 3 * 30
+
+
+# -- a failover that does not forget where the target was seen --------------------------------
+
+def seen_again_later_script(seed):
+    # a chair seen only until step 20 (too early for VERIFY, which fails it) and again from
+    # step 200 on, but only from within 2.5 m: by then the frontiers, far from it, are explored
+    chair = dict(score=0.7, itm=0.3, p_detect=0.6)
+    return Script(target="chair", seed=seed, max_steps=400, frontiers=[(6.0, -3.0), (-6.0, 0.0)],
+                  objects=[ScriptedObject((3.0, 1.5), "chair", steps=(0, 20), **chair),
+                           ScriptedObject((3.0, 1.5), "chair", steps=(200, 400), detect_range=2.5, **chair)])
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_search_without_frontiers_returns_to_where_the_target_was_seen(trees, seed):
+    """After a failed candidate and the frontiers explored, SEARCH does not wander blind: it
+    goes back to the best place target detections were seen (RevisitSubgoal, once the
+    failed candidate's cooldown is over), where new frames revive the candidate, and the
+    executive re-commits to it through SUSPECT and stops at it."""
+    kinds = []
+    r = Harness(seen_again_later_script(seed)).run(
+        trees["full"], on_tick=lambda step, store: kinds.append(store.get("/plan/subgoal_kind")))
+    p = path(r)
+    assert ("VERIFY", "FAILOVER", "verify_timeout") in p and ("FAILOVER", "SEARCH", "return_to_search") in p
+    assert "revisit" in kinds
+    assert r.stopped and r.final_state == "SUCCESS"
+    mem = blackboard.storage()["/memory/pcm"]
+    assert mem.fail_count[blackboard.storage()["/exec/active"]] == 1    # the candidate it had failed
+
+
+# -- a SEARCH after rejection that goes somewhere new -----------------------------------------
+
+def rejected_then_elsewhere_script(seed):
+    # a bed labelled "sofa" from afar (recognised within 2 m) with a frontier 1.6 m beside it,
+    # and the true sofa behind a farther frontier, seen only from within 2.5 m
+    return Script(target="sofa", seed=seed, max_steps=95, frontiers=[(4.0, 1.5), (-5.0, 0.0)], objects=[
+        ScriptedObject((2.5, 0.5), "sofa", score=0.8, itm=0.3, near_category="bed", near_range=2.0),
+        ScriptedObject((-6.0, 1.0), "sofa", score=0.7, itm=0.3, detect_range=2.5)])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_search_after_a_rejection_prefers_a_frontier_away_from_it(trees, seed):
+    """After the look-alike is refuted, the next frontier is not the one beside it (eq.
+    (subgoal)'s failed-region penalty on frontiers, lambda_r within reject_radius of F_t),
+    though that one is nearer: the agent goes somewhere new and finds the sofa sooner."""
+    log = []
+    r = Harness(rejected_then_elsewhere_script(seed)).run(
+        trees["full"], on_tick=lambda step, store: log.append(
+            (store["/exec/state"], store.get("/plan/subgoal_kind"), store.get("/plan/subgoal"))))
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
+    assert p[i][0] == "VERIFY" and p[i][2] == "refuted"
+    failed_at = r.transitions[i]["step"]
+    goal = next(g for s, kind, g in log[failed_at:] if s == "SEARCH" and kind == "frontier")
+    assert math.hypot(goal[0] + 5.0, goal[1]) < 0.1                  # the far frontier first
+    assert r.stopped and r.final_state == "SUCCESS"
+
+
+def test_verify_takes_another_view_only_when_the_itm_history_supports_the_candidate(trees):
+    # the same chair hidden from its docking point, but with a wall's image-text score (0.05,
+    # below tau_itm): looking again from other sides would only pile up hallucinations there
+    r = Harness(unseen_at_dock_script(1, itm=0.05)).run(trees["full"])
+    p = path(r)
+    i = next(k for k, e in enumerate(p) if e[1] == "VERIFY")
+    assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")
+    assert "views" not in blackboard.storage()["/exec/counters"]

@@ -22,10 +22,14 @@ How an observation counts (the paper leaves the encoding of ``y_t`` open):
   centre by eq. (position_update), raises ``c_hat`` by eq. (belief_update), increments
   ``m_plus`` and folds its ITM score into ``iota_bar`` (running mean over target
   observations).
-* a **non-target observation** is a detection of any other category (a look-alike label,
-  typically) with ``score >= min_score``. If it lies within ``r_m`` of a candidate it counts
-  against the nearest one: ``m_minus`` += 1 and eq. (belief_update) with ``y_t = 0``
-  (``c_hat -= 0.12 alpha``). It never moves a centre and never founds a candidate.
+* a **non-target observation** is a detection of a *look-alike* of the target: a category
+  of the target's group in :data:`consistnav_bt.task.LOOKALIKE_GROUPS` other than the target
+  itself (a "bed" when the target is sofa), with ``score >= min_score``. If it lies within
+  ``r_m`` of a candidate it counts against the nearest one: ``m_minus`` += 1 and eq.
+  (belief_update) with ``y_t = 0`` (``c_hat -= 0.12 alpha``). It never moves a centre and
+  never founds a candidate. Any other label says nothing about a target hypothesis - a
+  table beside a chair is a table, not a vote against the chair - and is dropped by
+  :func:`~consistnav_bt.algo.belief.observations` before the memory sees it.
 * counts and belief move **at most once per candidate per step** (the highest-scored
   observation of the step wins; further ones of the same step only smooth the position),
   so ``m_plus`` counts frames, not boxes.
@@ -54,7 +58,7 @@ import numpy as np
 from consistnav_bt.algo.belief import (  # noqa: F401 (the equations, re-exported with the memory)
     NEGATIVE_RATE, TIER_HIGH, TIER_HIGH_AT, TIER_LOW, TIER_MEDIUM, TIER_MEDIUM_AT, TIER_NAMES,
     belief_update, confidence_tier, consistency_score, failure_penalty, negative_update,
-    position_update)
+    observations, position_update)
 
 # --------------------------------------------------------------------------------------
 # Configuration
@@ -424,6 +428,30 @@ class CandidateMemory:
         order = ids[np.argsort(-pi[ids], kind="stable")]
         return order if k is None else order[:k]
 
+    def revisitable(self, t: int, after: int, min_frames: int = 2) -> np.ndarray:
+        """Bool mask: where the target was seen and is worth looking at again.
+
+        The memory *is* the list of places the target was seen. A candidate is worth a
+        revisit if seen in ``min_frames`` frames (no one-frame hallucination), able to come
+        back (failed fewer than ``max_failures`` times, ``t >= u``) and not near the agent
+        (``visit_radius``) for ``after`` steps: a frozen or non-viable candidate comes back
+        only on new frames, which need the agent to look."""
+        n, cfg, d = self._n, self.config, self._data
+        visit = d["last_visit"][:n]
+        return ((d["m_plus"][:n] >= min_frames) & (d["fail_count"][:n] < cfg.max_failures)
+                & (t >= d["u"][:n]) & ((visit < 0) | (t - visit > after)))
+
+    def revisit(self, t: int, after: int, min_frames: int = 2, exclude: int | None = None) -> int:
+        """The :meth:`revisitable` candidate of highest pi (``exclude`` skips one), or -1."""
+        if self._n == 0:
+            return -1
+        ok = self.revisitable(t, after, min_frames)
+        if exclude is not None and 0 <= exclude < self._n:
+            ok[exclude] = False
+        if not ok.any():
+            return -1
+        return int(np.argmax(np.where(ok, self._data["pi"][: self._n], -np.inf)))
+
     # -- failure and recovery (Sec. 3.5) -------------------------------------------------
     def penalize(self, i: int, z: float, t: int) -> None:
         """A partial pursuit failure: ``n += beta z``, ``c_hat *= 1 - z (1 - decay)``.
@@ -538,23 +566,3 @@ class CandidateMemory:
 
     def __repr__(self) -> str:
         return f"CandidateMemory({self._n} candidates, capacity {self._cap})"
-
-
-def observations(detections, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """This step's detections as the arrays :meth:`CandidateMemory.update` takes.
-
-    Detections without a world ``position`` (not projected) are skipped. Returns
-    ``(positions (K, 2), is_target (K,), scores (K,), itm (K,))``.
-    """
-    pos, tgt, sc, it = [], [], [], []
-    for det in detections or ():
-        p = det.position
-        if p is None:
-            continue
-        pos.append((float(p[0]), float(p[1])))
-        tgt.append(det.category == target)
-        sc.append(float(det.score))
-        it.append(float(det.itm))
-    if not pos:
-        return np.zeros((0, 2)), np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
-    return np.asarray(pos), np.asarray(tgt, dtype=bool), np.asarray(sc), np.asarray(it)
