@@ -9,6 +9,8 @@ Every leaf reads and writes only the keys it declares (READS / WRITES).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from py_trees.common import Status
 
@@ -238,8 +240,8 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     there in VERIFY with mu within ``facing_deg`` of the heading (in the camera's view: its
     half field of view is 39.5 degrees) counts one look (``/exec/pursuit.looked``), which
     ``VerifyViewDone`` compares with ``looks``; the turns that bring mu into view first do
-    not count (at most a half turn). Farther than ``r_hold`` (or in any other state) it changes
-    nothing. Always SUCCESS.
+    not count (at most a half turn). Farther than ``r_hold``, in any other state, or with mu
+    within 5 cm of the agent (no bearing to face) it changes nothing. Always SUCCESS.
 
     Usage in YAML::
 
@@ -267,6 +269,8 @@ class FaceCandidateAtDock(ExecutiveLeaf):
         if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i or not d <= self.p.r_hold:
             return OK
         pose = self.read("/obs/pose")
+        if math.hypot(mem.mu[i][0] - pose[0], mem.mu[i][1] - pose[1]) < 0.05:
+            return OK   # a centre under the agent has no bearing: nothing to face
         action = turn_toward(pose, mem.mu[i])
         self.write("/plan/proposed_action", action)
         self.write("/plan/subgoal_kind", "face")
