@@ -20,6 +20,9 @@ from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing,
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
 
+#: Face turns in a row the same way before FaceCandidateAtDock lets the planner's action through.
+MAX_FACE_TURNS = 6
+
 OK, NO = Status.SUCCESS, Status.FAILURE
 
 
@@ -241,7 +244,10 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     half field of view is 39.5 degrees) counts one look (``/exec/pursuit.looked``), which
     ``VerifyViewDone`` compares with ``looks``; the turns that bring mu into view first do
     not count (at most a half turn). Farther than ``r_hold``, in any other state, or with mu
-    within 5 cm of the agent (no bearing to face) it changes nothing. Always SUCCESS.
+    within 5 cm of the agent (no bearing to face) it changes nothing; and it never makes more
+    than ``MAX_FACE_TURNS`` (6, a half turn) face turns in a row the same way: a candidate not
+    faced after a half turn has no usable bearing, and the planner's action goes through
+    (then AntiSpin bounds it as any turn). Always SUCCESS.
 
     Usage in YAML::
 
@@ -258,9 +264,13 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     READS = ("/exec/state", "/exec/active", "/exec/pursuit", "/memory/pcm", "/obs/pose")
     WRITES = ("/plan/proposed_action", "/plan/subgoal_kind")
 
+    _face_run = 0
+    _face_dir: str | None = None
+
     def update(self) -> Status:
         state = self.read("/exec/state")
         if state not in (states.VERIFY, states.FINAL_APPROACH):
+            self._face_run, self._face_dir = 0, None
             return OK
         mem, i = self.memory(), self.read("/exec/active")
         pursuit = self.pursuit()
@@ -272,6 +282,11 @@ class FaceCandidateAtDock(ExecutiveLeaf):
         if math.hypot(mem.mu[i][0] - pose[0], mem.mu[i][1] - pose[1]) < 0.05:
             return OK   # a centre under the agent has no bearing: nothing to face
         action = turn_toward(pose, mem.mu[i])
+        run = self._face_run + 1 if action == self._face_dir else 1
+        if run > MAX_FACE_TURNS:     # a half turn without facing it: the bearing is no use
+            self._face_run, self._face_dir = 0, None
+            return OK
+        self._face_run, self._face_dir = run, action
         self.write("/plan/proposed_action", action)
         self.write("/plan/subgoal_kind", "face")
         if verifying and facing(pose, mem.mu[i], self.p.facing_deg):
