@@ -90,6 +90,8 @@ class NextVerifyView(ExecutiveLeaf):
         "r_stop": Param(float, 0.28, "the docking point counts as reached when d_best is at most this (m); the tree passes r_stop", range=(0.0, 5.0)),
         "tau_itm": Param(float, 0.12, "another view only for a candidate whose ITM history iota_bar is at least this; the tree passes tau_itm", range=(0.0, 1.0)),
         "lambda_f": Param(float, 2.0, "cost of a viewpoint in a failed region F_t (m)", range=(0.0, 100.0)),
+        "fresh_window": Param(bool, False, "restart the verification window at each new viewpoint, so "
+                              "the gate judges what this side shows (VerifiedGate dominance: view)"),
         "region_radius": Param(float, 0.4, "a point within this of a failed region's centre is in it (m)", range=(0.0, 5.0)),
     }
     READS = ("/memory/pcm", "/exec/active", "/exec/pursuit", "/obs/step", "/map/nav",
@@ -114,6 +116,8 @@ class NextVerifyView(ExecutiveLeaf):
             return NO
         xy, bearing = found
         pursuit.next_view(self.read("/obs/step"), xy, bearing)
+        if self.p.fresh_window:
+            mem.reset_window(i)
         counters = self.read("/exec/counters")
         counters["views"] = counters.get("views", 0) + 1
         self.write("/exec/counters", counters)

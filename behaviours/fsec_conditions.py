@@ -109,6 +109,35 @@ class CandidateInvalidated(ExecutiveLeaf):
         return NO if mem.is_viable(i, self.read("/obs/step")) else OK
 
 
+class ItmHistoryBelow(ExecutiveLeaf):
+    """SUCCESS when there is no active candidate or its ITM history ``iota_bar`` is below
+    ``tau_itm``: the image-text evidence is against it.
+
+    A committed state gives a candidate up on invalidation only when this holds too
+    (``[CandidateInvalidated, ItmHistoryBelow, ...]``): under a detector whose label errors
+    persist per view, counts turn against a true target as soon as it is looked at from a
+    side it is mislabelled from (on val, a bed called "armchair" from its docking point
+    three frames running), while its ITM history still says it is the target; VERIFY then
+    goes on to look from other sides, and the verify timeout fails it if none confirms it.
+
+    Usage in YAML::
+
+        - sequence: [CandidateInvalidated, ItmHistoryBelow: {tau_itm: 0.12},
+                     MarkActiveFailed, transition: {to: FAILOVER, reason: refuted}]
+    """
+
+    PARAMS = {"tau_itm": Param(float, 0.12, "the ITM history below which the candidate is given up", range=(0.0, 1.0))}
+    READS = ("/memory/pcm", "/exec/active")
+
+    def update(self) -> Status:
+        mem, i = self.memory(), self.read("/exec/active")
+        if mem is None or not 0 <= i < len(mem):
+            return OK
+        iota = float(mem.iota_bar[i])
+        self.feedback_message = f"iota_bar {iota:.2f} vs tau_itm {self.p.tau_itm:.2f}"
+        return OK if iota < self.p.tau_itm else NO
+
+
 class StateTimeout(Leaf):
     """SUCCESS once the current state has been held for ``steps`` steps.
 
@@ -195,6 +224,9 @@ class VerifiedGate(ExecutiveLeaf):
         "m_obs": Param(int, 3, "M_obs: minimum target frames m+ of the candidate", range=(1, 1000)),
         "tau_itm": Param(float, 0.12, "tau_itm: minimum mean ITM score of the window", range=(0.0, 1.0)),
         "min_hits": Param(int, 2, "h_t: minimum target hits in the verification window", range=(1, 1000)),
+        "dominance": Param(str, "episode", "m+ > m- over the episode (the paper's), or over the "
+                           "verification window of the current view (view: h > the window's look-alike frames)",
+                           choices=("episode", "view")),
     }
     READS = ("/memory/pcm", "/exec/active", "/exec/pursuit")
 
@@ -209,7 +241,8 @@ class VerifiedGate(ExecutiveLeaf):
         h, kappa, eta = mem.window(i)
         gate = fsec.verified_gate(h, self.pursuit().d_best, kappa, mem.m_plus[i], mem.m_minus[i],
                                   eta, self.p.r_stop, self.p.tau_conf, self.p.m_obs,
-                                  self.p.tau_itm, self.p.min_hits)
+                                  self.p.tau_itm, self.p.min_hits,
+                                  mem.window_negatives(i) if self.p.dominance == "view" else None)
         self.failing = gate.failing
         self.feedback_message = "passed" if gate.passed else "failing: " + ", ".join(gate.failing)
         return OK if gate.passed else NO

@@ -55,7 +55,9 @@ class AntiSpin(Leaf):
     ``b_spin >= b_spin`` (B_spin), a proposed LEFT/RIGHT is replaced: the guard resamples a
     subgoal at least ``margin`` away, straight ahead if that is free (the action becomes
     FORWARD and ``/plan/subgoal`` the resampled point), else in the free direction nearest
-    the heading (the turn towards it is kept: nothing ahead can be entered). Before step
+    the heading: the turn towards it replaces the proposed one (nothing ahead can be entered;
+    the planner's turn, which may point the other way, would keep the agent turning on the
+    spot: ``turned_to_free`` in ``/guard/events``). Before step
     ``start_step`` the budget is tracked but not enforced. (The initial 360-degree scan of
     ``trees/subtrees/initial_scan.yaml`` proposes its turns in a selector branch that skips
     PlanAction and the guards, so it needs no exemption.) Nor are the turns of
@@ -96,12 +98,18 @@ class AntiSpin(Leaf):
         if step < self.p.start_step or spin.exempt or not suppress_turn(b, action, self.p.b_spin):
             return OK
         new_action, goal = translation_escape(pose, self.nav_query(), self.p.margin)
+        if new_action is None:                     # nothing around is free: let the turn be
+            return OK
+        self.write("/plan/subgoal", goal)
         if new_action == FORWARD:
             self.write("/plan/proposed_action", FORWARD)
-            self.write("/plan/subgoal", goal)
             spin.suppressed += 1
             log_event(_events(self), step, "AntiSpin", "suppressed_turn", b_spin=b, was=action)
             self.feedback_message = f"b_spin {b}: {action} -> FORWARD"
+        elif new_action != action:                 # turn towards the free direction, not away
+            self.write("/plan/proposed_action", new_action)
+            log_event(_events(self), step, "AntiSpin", "turned_to_free", b_spin=b, was=action)
+            self.feedback_message = f"b_spin {b}: {action} -> {new_action} (towards free space)"
         return OK
 
 

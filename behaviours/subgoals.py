@@ -17,8 +17,12 @@ from py_trees.common import Status
 from consistnav_bt.algo import states
 from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores,
                                           turn_toward)
+from consistnav_bt.engine import blackboard
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
+
+blackboard.define("/plan/wander", "dict | None", "RecoverySubgoal's held subgoal: xy, the step it "
+                  "was chosen (since) and last written (step)")
 
 #: Face turns in a row the same way before FaceCandidateAtDock lets the planner's action through.
 MAX_FACE_TURNS = 6
@@ -60,27 +64,63 @@ class CandidateSubgoal(ExecutiveLeaf):
 
 class RecoverySubgoal(Leaf):
     """A recovery subgoal: a free, reachable point ``radius`` away, away from the heading the
-    agent was pursuing and from the failed regions F_t (the FAILOVER tick's subgoal).
+    agent was pursuing and from the failed regions F_t (the FAILOVER tick's subgoal, and
+    SEARCH's when no frontier is left).
+
+    The point is chosen once, when the leaf starts writing recovery subgoals (it did not
+    write the previous step's), and then **held** (``/plan/wander``) until the agent is
+    within ``reach_radius`` of it, it is no longer free or reachable, or ``hold_steps``
+    steps have passed; then the next one is chosen from the pose of that moment. Chosen
+    afresh every step, "away from the heading" is always straight behind the agent: it
+    turns towards it, and the point behind moves with the turn, so the agent turns on the
+    spot for the rest of the episode (LEFT, RIGHT, LEFT, ... when the heading error sits
+    at 180 degrees: 350 steps of it on ``apartment-0112-e00`` of val before this was fixed).
 
     Usage in YAML::
 
-        - RecoverySubgoal: {radius: 1.0}
+        - RecoverySubgoal: {radius: 1.0, hold_steps: 30}
     """
 
     PARAMS = {
         "radius": Param(float, 1.0, "distance of the recovery subgoal from the agent (m)", range=(0.1, 10.0)),
         "region_radius": Param(float, 0.4, "radius of a failed region (m)", range=(0.0, 5.0)),
+        "reach_radius": Param(float, 0.3, "the held subgoal is reached within this distance (m)", range=(0.0, 5.0)),
+        "hold_steps": Param(int, 30, "steps a recovery subgoal is held at most before the next is chosen", range=(1, 10000)),
     }
-    READS = ("/obs/pose", "/map/nav", "/episode/stack", "/exec/failed_regions")
-    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+    READS = ("/obs/pose", "/obs/step", "/map/nav", "/episode/stack", "/exec/failed_regions", "/plan/wander")
+    WRITES = ("/plan/subgoal", "/plan/subgoal_kind", "/plan/wander")
 
     def update(self) -> Status:
-        pose = self.read("/obs/pose")
-        goal = escape_subgoal(pose, self.nav_query(), self.read("/exec/failed_regions"),
-                              self.p.radius, self.p.region_radius)
+        pose, step = self.read("/obs/pose"), self.read("/obs/step")
+        nav = self.nav_query()
+        held = self.read_or("/plan/wander", None)
+        goal = None
+        if held is not None and keep_recovery_subgoal(held, pose, step, nav, self.p.reach_radius,
+                                                      self.p.hold_steps):
+            goal = np.asarray(held["xy"], dtype=float)
+            since = held["since"]
+        else:
+            goal = escape_subgoal(pose, nav, self.read("/exec/failed_regions"),
+                                  self.p.radius, self.p.region_radius)
+            since = step
+        self.write("/plan/wander", None if goal is None else
+                   {"xy": [float(goal[0]), float(goal[1])], "since": int(since), "step": int(step)})
         self.write("/plan/subgoal", goal if goal is not None else np.asarray(pose[:2], dtype=float))
         self.write("/plan/subgoal_kind", "recovery")
         return OK
+
+
+def keep_recovery_subgoal(held: dict, pose, step: int, nav, reach_radius: float, hold_steps: int) -> bool:
+    """Whether :class:`RecoverySubgoal` keeps the subgoal it holds (``held``: ``xy``, the
+    step it was chosen ``since`` and the last ``step`` it was written): only if it was
+    written on the previous step, is younger than ``hold_steps``, is not reached (farther
+    than ``reach_radius``) and is still free and reachable."""
+    if held.get("step") != step - 1 or step - held.get("since", step) >= hold_steps:
+        return False
+    xy = np.asarray(held["xy"], dtype=float)
+    if math.hypot(xy[0] - float(pose[0]), xy[1] - float(pose[1])) <= reach_radius:
+        return False
+    return bool(nav.is_free(xy)) and math.isfinite(float(nav.distance(xy)))
 
 
 class SearchFrontierSubgoal(Leaf):

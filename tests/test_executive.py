@@ -291,3 +291,47 @@ def test_a_tick_visits_as_many_nodes_with_200_candidates_as_with_20():
     # 121 nodes, whatever the memory holds (a per-candidate node or loop would show here)
     assert 20 <= max(many) <= 45 and 20 <= max(few) <= 45
     assert abs(sum(many) / len(many) - sum(few) / len(few)) < 5
+
+
+def test_verified_gate_view_dominance_uses_the_windows_look_alike_frames():
+    # episode counts against the candidate (m+ 4 <= m- 6), this view's window for it (3 > 1)
+    args = dict(h=3, d_best=0.1, kappa=0.8, m_plus=4, m_minus=6, eta_bar=0.3, r_stop=0.28,
+                tau_conf=0.3, m_obs=3, tau_itm=0.12)
+    assert fsec.verified_gate(**args).failing == ("dominance",)
+    assert fsec.verified_gate(**args, window_minus=1).passed
+    assert fsec.verified_gate(**args, window_minus=3).failing == ("dominance",)
+
+
+def test_window_counts_look_alike_frames_and_restarts():
+    mem = _memory_with_candidate()
+    mem.reset_window(0)
+    mem.update(np.array([[2.0, 0.0]]), np.array([False]), np.array([0.8]), np.array([0.3]), 10)
+    mem.update(np.array([[2.0, 0.0]]), np.array([False]), np.array([0.8]), np.array([0.3]), 11)
+    assert mem.window_negatives(0) == 2
+    mem.reset_window(0)
+    assert mem.window_negatives(0) == 0
+
+
+def test_verified_gate_leaf_view_dominance_param():
+    mem = _memory_with_candidate(frames=3)
+    for t in range(4, 10):                             # look-alike frames before this view
+        mem.update(np.array([[2.0, 0.0]]), np.array([False]), np.array([0.8]), np.array([0.3]), t)
+    mem.reset_window(0)
+    for t in (10, 11):                                 # m+ 5 <= m- 6; this view: 2 > 0
+        mem.update(np.array([[2.0, 0.0]]), np.array([True]), np.array([0.8]), np.array([0.4]), t)
+    store = {"/memory/pcm": mem, "/exec/active": 0, "/exec/pursuit": Pursuit(candidate=0, d_now=0.2, d_best=0.2)}
+    ct = _tick("version: 1\nname: t\nroot: {VerifiedGate: {dominance: view}}\n", dict(store))
+    assert ct.root.status == Status.SUCCESS
+    ct = _tick("version: 1\nname: t\nroot: {VerifiedGate: {dominance: episode}}\n", dict(store))
+    assert ct.root.status == Status.FAILURE and ct.root.failing == ("dominance",)
+
+
+@pytest.mark.parametrize("iota, status", [(0.05, Status.SUCCESS), (0.3, Status.FAILURE)])
+def test_itm_history_below(iota, status):
+    mem = _memory_with_candidate()
+    mem.iota_bar[0] = iota
+    ct = _tick("version: 1\nname: t\nroot: {ItmHistoryBelow: {tau_itm: 0.12}}\n",
+               {"/memory/pcm": mem, "/exec/active": 0})
+    assert ct.root.status == status
+    ct = _tick("version: 1\nname: t\nroot: ItmHistoryBelow\n", {"/memory/pcm": mem, "/exec/active": -1})
+    assert ct.root.status == Status.SUCCESS                # no candidate: nothing speaks for one

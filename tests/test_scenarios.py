@@ -365,7 +365,9 @@ def test_search_without_frontiers_returns_to_where_the_target_was_seen(trees, se
 def rejected_then_elsewhere_script(seed):
     # a bed labelled "sofa" from afar (recognised within 2 m) with a frontier 1.6 m beside it,
     # and the true sofa behind a farther frontier, seen only from within 2.5 m
-    return Script(target="sofa", seed=seed, max_steps=95, frontiers=[(4.0, 1.5), (-5.0, 0.0)], objects=[
+    # (the look-alike's ITM is the target's, so VERIFY looks from its other sides before it
+    # fails it: a verify timeout, not a refutation on counts)
+    return Script(target="sofa", seed=seed, max_steps=160, frontiers=[(4.0, 1.5), (-5.0, 0.0)], objects=[
         ScriptedObject((2.5, 0.5), "sofa", score=0.8, itm=0.3, near_category="bed", near_range=2.0),
         ScriptedObject((-6.0, 1.0), "sofa", score=0.7, itm=0.3, detect_range=2.5)])
 
@@ -381,7 +383,7 @@ def test_search_after_a_rejection_prefers_a_frontier_away_from_it(trees, seed):
             (store["/exec/state"], store.get("/plan/subgoal_kind"), store.get("/plan/subgoal"))))
     p = path(r)
     i = next(k for k, e in enumerate(p) if e[1] == "FAILOVER")
-    assert p[i][0] == "VERIFY" and p[i][2] == "refuted"
+    assert p[i][0] == "VERIFY" and p[i][2] in ("refuted", "verify_timeout")
     failed_at = r.transitions[i]["step"]
     goal = next(g for s, kind, g in log[failed_at:] if s == "SEARCH" and kind == "frontier")
     assert math.hypot(goal[0] + 5.0, goal[1]) < 0.1                  # the far frontier first
@@ -396,3 +398,63 @@ def test_verify_takes_another_view_only_when_the_itm_history_supports_the_candid
     i = next(k for k, e in enumerate(p) if e[1] == "VERIFY")
     assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")
     assert "views" not in blackboard.storage()["/exec/counters"]
+
+
+def travelled(poses):
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
+
+
+def no_frontier_script():
+    # everything reachable is explored and nothing was seen: SEARCH's last fallback,
+    # RecoverySubgoal, is all that drives the agent
+    return Script(target="chair", frontiers=[], max_steps=120)
+
+
+@pytest.mark.parametrize("name", ["full", "pcm", "baseline"])
+def test_recovery_subgoal_is_held_so_the_agent_moves(trees, name):
+    # chosen afresh each step, "away from the heading" is always behind the agent, which then
+    # turns on the spot for ever (350 steps on apartment-0112-e00 of val)
+    h = Harness(no_frontier_script())
+    r = h.run(trees[name])
+    assert travelled(h.poses) >= 5.0, name                # 108 steps after the scan
+    assert max_turn_run(r.actions) <= 6, name
+
+
+def dither_script():
+    # a wall right ahead of the start heading and a planner that dithers LEFT, RIGHT, ...
+    return Script(target="chair", frontiers=[(8.0, 0.0)], max_steps=60,
+                  walls=[(0.3, -3.0, 0.6, 3.0)],
+                  planner=lambda step, pose, goal: "LEFT" if step % 2 else "RIGHT")
+
+
+def test_anti_spin_turns_towards_free_space_when_ahead_is_blocked(trees):
+    # past B_spin the guard's escape is a turn (nothing ahead is free); passing the planner's
+    # turn instead kept the agent dithering on the spot
+    h = Harness(dither_script())
+    r = h.run(trees["full"])
+    assert travelled(h.poses) >= 1.0                      # 0 before: 48 steps on the spot
+    assert any(e["event"] == "turned_to_free" for e in events("AntiSpin"))
+    assert "FORWARD" in r.actions[SCAN:]
+
+
+def mislabelled_at_dock_script(seed):
+    # a true sofa that the detector calls "bed" from within 0.75 m - from its docking point
+    # (0.5-0.85 m) - and "sofa" from farther (up to 1.6 m: few target frames before the
+    # docking point), the viewpoints of VERIFY's other views (0.9-1.3 m) included; its ITM is
+    # a target's throughout
+    return Script(target="sofa", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((3.0, 1.0), "sofa", score=0.8, itm=0.3, near_category="bed", near_range=0.75,
+                       detect_range=1.6, p_detect=0.8)])
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_target_mislabelled_from_its_docking_point_is_confirmed_from_another_side(trees, seed):
+    # on counts alone (m+ <= m- after a few "bed" frames at the docking point) VERIFY used to
+    # refute the candidate at once; with its ITM history for it, VERIFY looks from another
+    # side, and the gate judges what that side shows (dominance: view)
+    r = Harness(mislabelled_at_dock_script(seed)).run(trees["full"])
+    p = path(r)
+    assert ("VERIFY", "FAILOVER", "refuted") not in p
+    assert ("VERIFY", "FINAL_APPROACH", "verified") in p
+    assert r.stopped and r.final_state == "SUCCESS"
+

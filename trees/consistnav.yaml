@@ -44,6 +44,7 @@ params:
   tau_conf: 0.30        # eq. (verified_gate): tau_conf (paper)
   m_obs: 3              # eq. (verified_gate): M_obs
   tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper)
+  dominance: view       # eq. (verified_gate)'s m+ > m- over the current view's window (episode: the paper's counts)
   verify_budget: 30     # steps one verification view may take (reach the viewpoint, look)
   views: 3              # VERIFY from up to 3 viewpoints (the docking point first), ...
   looks: 8              # ... 8 steps facing the candidate at each, ...
@@ -106,7 +107,7 @@ root:
                             params: {tau_strong: $tau_strong, m_persist: $m_persist, k_rank: $k_rank,
                                      r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify, patience: $patience,
                                      r_stop: $r_stop,
-                                     tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
+                                     tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm, dominance: $dominance,
                                      verify_budget: $verify_budget, views: $views, looks: $looks,
                                      view_change_deg: $view_change_deg, view_r_min: $view_r_min,
                                      view_r_max: $view_r_max, revisit_after: $revisit_after,

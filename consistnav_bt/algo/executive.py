@@ -172,7 +172,7 @@ class GateResult:
 
 def verified_gate(h: int, d_best: float, kappa: float, m_plus: float, m_minus: float,
                   eta_bar: float, r_stop: float, tau_conf: float, m_obs: int, tau_itm: float,
-                  min_hits: int = 2) -> GateResult:
+                  min_hits: int = 2, window_minus: float | None = None) -> GateResult:
     """Eq. (verified_gate), the bounded semantic-geometric gate::
 
         h_t >= 2,  d_best_t <= r_stop,  kappa_t >= tau_conf,
@@ -181,13 +181,21 @@ def verified_gate(h: int, d_best: float, kappa: float, m_plus: float, m_minus: f
     ``h``, ``kappa``, ``eta_bar`` are the target hits, maximum score and mean ITM of the
     verification window (:meth:`CandidateMemory.window`); ``d_best`` the best planner
     distance to the docking point; ``m+``/``m-`` the candidate's counts.
+
+    With ``window_minus`` (the look-alike frames of the window), the dominance term is
+    taken over the window instead, ``h > window_minus``: target-dominant *from the side
+    being looked from*. A detector whose errors persist per view (the same armchair seen
+    from the same side is "sofa" every time) makes the episode's frame counts a vote
+    weighted by how long each side was looked at: one side seen long mislabelled outvotes
+    every other, and no later view can win it back.
     """
+    dominant = h > window_minus if window_minus is not None else m_plus > m_minus
     terms = (
         ("hits", h >= min_hits),
         ("d_best", d_best <= r_stop),
         ("kappa", kappa >= tau_conf),
         ("m_obs", m_plus >= m_obs),
-        ("dominance", m_plus > m_minus),
+        ("dominance", dominant),
         ("itm", eta_bar >= tau_itm),
     )
     failing = tuple(name for name, ok in terms if not ok)

@@ -143,7 +143,7 @@ class UpdateResult:
 
 
 _FLOAT_FIELDS = ("c_hat", "n", "m_plus", "m_minus", "s", "iota_bar", "pi",
-                 "win_hits", "win_kappa", "win_itm_sum")
+                 "win_hits", "win_kappa", "win_itm_sum", "win_neg")
 _INT_FIELDS = ("f", "u", "last_update", "first_seen", "fail_count", "last_visit", "verified",
                "neg_step")
 _INT_INIT = {"f": 0, "u": 0, "last_update": -1, "first_seen": -1, "fail_count": 0,
@@ -329,6 +329,7 @@ class CandidateMemory:
         c = float(d["c_hat"][i]) - NEGATIVE_RATE * cfg.alpha            # eq. (belief_update), y = 0
         d["c_hat"][i] = 0.0 if c < 0.0 else c
         d["m_minus"][i] += 1.0
+        d["win_neg"][i] += 1.0
         d["neg_step"][i] = t
 
     # -- scoring ------------------------------------------------------------------------
@@ -489,12 +490,19 @@ class CandidateMemory:
 
     # -- verification window -------------------------------------------------------------
     def reset_window(self, i: int) -> None:
-        """Start a verification window for ``i``: h, kappa and the ITM sum restart at 0."""
+        """Start a verification window for ``i``: h, kappa, the ITM sum and the look-alike
+        frames restart at 0."""
         self.snapshot_revision += 1  # snapshot counter: see __init__
         d = self._data
         d["win_hits"][i] = 0.0
         d["win_kappa"][i] = 0.0
         d["win_itm_sum"][i] = 0.0
+        d["win_neg"][i] = 0.0
+
+    def window_negatives(self, i: int) -> int:
+        """Look-alike frames of ``i`` since its verification window started (the m- of the
+        window: the view-wise dominance of the verified gate compares it with h)."""
+        return int(self._data["win_neg"][i])
 
     def window(self, i: int) -> tuple[int, float, float]:
         """``(h_t, kappa_t, eta_bar_t)`` of eq. (verified_gate) since the window started.

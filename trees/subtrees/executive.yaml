@@ -8,7 +8,12 @@
 # VERIFY looks from several sides: at the docking point, then (while the gate has not
 # passed, and the candidate's ITM history is at least tau_itm) at up to views - 1 more
 # viewpoints round the candidate, `looks` steps each, each view within verify_budget steps;
-# only a candidate confirmed from no side is failed.
+# only a candidate confirmed from no side is failed. Each view has its own verification
+# window, and the gate's dominance term is that window's (dominance: view): target frames
+# outnumber look-alike frames from this side. A committed candidate that left the viable set
+# is given up at once only when its ITM history is against it too (ItmHistoryBelow); on counts
+# alone, VERIFY looks from its other sides first (a detector whose errors persist per view
+# turns the counts against a true target as soon as it is seen from a side it is mislabelled from).
 #
 # Inside a branch the edges are tried in order and the first that holds fires; "Success"
 # closes each edge list so that the branch goes on to its subgoal when no edge fires.
@@ -45,6 +50,7 @@ params:
   lambda_r: 0.3         # SEARCH: frontier score penalty near a failed region F_t (10 m of detour) ...
   reject_radius: 2.0    # ... within this distance of it (m)
   final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
+  dominance: view       # the gate's m+ > m- over the current view's window (episode: the paper's counts)
 root:
   selector:
     name: executive
@@ -86,7 +92,8 @@ root:
             - selector:
                 name: approach_edges
                 children:
-                  - sequence: [CandidateInvalidated, {transition: {to: FAILOVER, reason: invalidated}}]
+                  - sequence: [CandidateInvalidated, {ItmHistoryBelow: {tau_itm: $tau_itm}},
+                               {transition: {to: FAILOVER, reason: invalidated}}]
                   - sequence:
                       name: verify_radius
                       children:
@@ -116,13 +123,15 @@ root:
                   - sequence:
                       name: verified
                       children:
-                        - VerifiedGate: {r_stop: $r_stop, tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm}
+                        - VerifiedGate: {r_stop: $r_stop, tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
+                                         dominance: $dominance}
                         - RecordVerified
                         - transition: {to: FINAL_APPROACH, reason: verified}
                   - sequence:
                       name: refuted
                       children:
                         - CandidateInvalidated
+                        - ItmHistoryBelow: {tau_itm: $tau_itm}   # counts alone: look from another side first
                         - MarkActiveFailed
                         - transition: {to: FAILOVER, reason: refuted}
                   - sequence:            # not confirmed from this side: look from another
@@ -131,7 +140,8 @@ root:
                         - VerifyViewDone: {looks: $looks, budget: $verify_budget}
                         - NextVerifyView: {views: $views, view_change_deg: $view_change_deg,
                                            view_r_min: $view_r_min, view_r_max: $view_r_max,
-                                           r_stop: $r_stop, tau_itm: $tau_itm}
+                                           r_stop: $r_stop, tau_itm: $tau_itm,
+                                           fresh_window: true}
                   - sequence:            # not confirmed from any side: the candidate failed
                       name: verify_timeout
                       children:
@@ -147,7 +157,8 @@ root:
                 name: final_approach_edges
                 children:
                   - sequence: [{Docked: {r_dock: $r_stop}}, {transition: {to: SUCCESS, reason: docked}}]
-                  - sequence: [CandidateInvalidated, MarkActiveFailed, {transition: {to: FAILOVER, reason: refuted}}]
+                  - sequence: [CandidateInvalidated, {ItmHistoryBelow: {tau_itm: $tau_itm}}, MarkActiveFailed,
+                               {transition: {to: FAILOVER, reason: refuted}}]
                   - sequence: [{StateTimeout: {steps: $final_budget}}, {transition: {to: FAILOVER, reason: dock_timeout}}]
                   - Success
             - CandidateSubgoal: {kind: dock}
