@@ -87,8 +87,9 @@ class UpdateCandidateMemory(Leaf):
         t = self.read("/obs/step")
         pos, tgt, sc, itm = observations(self.read_or("/perception/detections", ()),
                                          self.read("/episode/target"))
-        mem.update(pos, tgt, sc, itm, t)
-        mem.observe_agent(self.read("/obs/pose"), t)
+        pose = self.read("/obs/pose")
+        mem.update(pos, tgt, sc, itm, t, observer_xy=None if pose is None else np.asarray(pose)[:2])
+        mem.observe_agent(pose, t)
         return OK
 
 
@@ -96,7 +97,8 @@ class TrackActiveCandidate(ExecutiveLeaf):
     """Keep the active candidate's docking point and planner distances up to date.
 
     Each tick, for the active candidate i* (``/exec/active``): chooses its docking point by
-    eq. (subgoal) over :meth:`NavQuery.docking_points` when it has none, when its centre
+    eq. (subgoal) over :meth:`NavQuery.docking_points` (plus ``lambda_side`` for a point on
+    the far side of mu from where i* was seen: :func:`stability.side_penalty`) when it has none, when its centre
     moved more than ``dock_refresh`` since, or when the point became unreachable; then
     measures ``d_now`` (planner distance from the agent to the docking point), ``d_best``
     and the steps since d_best improved by ``eps_d``, and how long i* has been the top viable
@@ -107,7 +109,7 @@ class TrackActiveCandidate(ExecutiveLeaf):
 
     Usage in YAML::
 
-        - TrackActiveCandidate: {dock_r_min: 0.5, dock_r_max: 0.85, eps_d: 0.1}
+        - TrackActiveCandidate: {dock_r_min: 0.5, dock_r_max: 0.85, eps_d: 0.1, lambda_side: 2.0}
     """
 
     PARAMS = {
@@ -119,6 +121,8 @@ class TrackActiveCandidate(ExecutiveLeaf):
         "lambda_f": Param(float, 2.0, "lambda_f of eq. (subgoal): penalty of a docking point in a failed region F_t (m)", range=(0.0, 100.0)),
         "region_radius": Param(float, 0.4, "a point within this of a region's centre is in the region (m)", range=(0.0, 5.0)),
         "w_agent": Param(float, 0.1, "tie-break of eq. (subgoal): weight of the agent's planner distance to gamma", range=(0.0, 10.0)),
+        "lambda_side": Param(float, 2.0, "penalty of a docking point on the far side of mu from where the candidate was seen (m; 0: off)", range=(0.0, 100.0)),
+        "min_side_strength": Param(float, 0.3, "the side penalty applies when the seen-from direction is at least this consistent (0-1)", range=(0.0, 1.0)),
     }
     READS = ("/memory/pcm", "/exec/active", "/exec/pursuit", "/obs/step", "/map/nav",
              "/episode/stack", "/exec/visited", "/exec/failed_regions", "/exec/state",
@@ -148,10 +152,13 @@ class TrackActiveCandidate(ExecutiveLeaf):
             if moved > self.p.dock_refresh or not math.isfinite(d_now):
                 dock = None
         if dock is None:
+            seen_dir, strength = mem.seen_from(active)
             dock = docking_point(nav, mem.mu[active], self.p.dock_r_min, self.p.dock_r_max,
                                  self.read("/exec/visited"), self.read("/exec/failed_regions"),
                                  self.p.lambda_v, self.p.lambda_f, self.p.region_radius,
-                                 self.p.w_agent)
+                                 self.p.w_agent,
+                                 seen_dir=seen_dir if strength >= self.p.min_side_strength else None,
+                                 lambda_side=self.p.lambda_side)
             mem.set_dock(active, dock)
             pursuit.d_best = pursuit.ref = math.inf
             pursuit.since_improve = 0

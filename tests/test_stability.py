@@ -223,3 +223,33 @@ def test_anti_spin_leaf_turns_the_seventh_turn_into_forward():
     # six turns were executed (poses at 0, 30, ..., 180 degrees): the seventh is suppressed
     assert out[:6] == ["LEFT"] * 6 and out[6] == "FORWARD"
     assert store["/exec/state"] == states.SEARCH         # the guard never touches the state
+
+
+def test_docking_point_stays_on_the_side_the_candidate_was_seen_from():
+    # a TV against a wall (x 0.15-0.25), seen from the west; the agent has come round the
+    # wall's end to the east side, where the ring round mu is free and nearer to it
+    from consistnav_bt.algo.stability import docking_point, side_penalty
+    from consistnav_bt.stack.harness import EuclideanNav
+
+    nav = EuclideanNav(np.array([1.5, 0.0]), [(0.15, -3.0, 0.25, 3.0)], (-10.0, -10.0, 10.0, 10.0))
+    mu = np.array([0.0, 0.0])
+    east = docking_point(nav, mu, 0.5, 0.85, [], [], 1.0, 2.0, 0.4, w_agent=0.1)
+    assert east[0] > 0.25                                   # eq. (subgoal) alone: behind the wall
+    west = docking_point(nav, mu, 0.5, 0.85, [], [], 1.0, 2.0, 0.4, w_agent=0.1,
+                         seen_dir=np.array([-1.0, 0.0]), lambda_side=2.0)
+    assert west[0] < 0.0
+    assert list(side_penalty(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]]), mu,
+                             np.array([-1.0, 0.0]), 2.0)) == [2.0, 0.0, 0.0]
+
+
+def test_memory_records_the_direction_a_candidate_was_seen_from():
+    from consistnav_bt.algo.memory import CandidateMemory, PCMConfig
+
+    mem = CandidateMemory(PCMConfig())
+    for t, observer in enumerate(([-3.0, 0.0], [-2.0, 0.5], [-2.5, -0.5])):
+        mem.update(np.array([[0.0, 0.0]]), np.array([True]), np.array([0.8]), np.array([0.3]), t,
+                   observer_xy=np.array(observer))
+    direction, strength = mem.seen_from(0)
+    assert direction[0] < -0.9 and strength > 0.9
+    mem.update(np.array([[0.0, 0.0]]), np.array([True]), np.array([0.8]), np.array([0.3]), 3)  # no observer
+    assert mem.seen_from(0)[1] < 1.0                        # a frame without one dilutes it

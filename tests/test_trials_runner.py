@@ -19,7 +19,9 @@ import pytest
 
 from consistnav_bt.errors import InputError
 from consistnav_bt.trials.record import RECORD_FIELDS, comparable
+from consistnav_bt.trials.plan import plan_trial
 from consistnav_bt.trials.runner import run_trial
+from consistnav_bt.trials.suite import load_suite
 from consistnav_bt.trials.synthetic import synthetic_episode, synthetic_sampler
 
 SUITE = """version: 1
@@ -537,3 +539,24 @@ def test_a_later_stack_setting_joins_config_and_a_resume_with_another_value_is_r
     assert 'cannot resume: config.renderer changed since the run started ("tiny" -> "egl"); ' \
            'use a new --out or --force-resume' in str(info.value)
     run(tree, suite, tmp_path / "out", resume=True, config={"renderer": "tiny"}, episodes=3)
+
+
+def test_a_tree_edited_during_the_run_stops_it_without_mixing_two_trees(files, tmp_path):
+    # each episode compiles the tree from disk: edited mid-run, the rest of the run would be
+    # another tree's episodes under the first one's run.json
+    tree, suite = files
+    order = [t.episode_id for t in plan_trial(load_suite(suite), None, sampler=synthetic_sampler)]
+    opts = {"check_tree": True, "faults": {"edit_tree": [order[4]]}}
+    with pytest.raises(InputError) as err:
+        run(tree, suite, tmp_path / "out", workers=1, options=opts)
+    msg = str(err.value)
+    assert "error[inputs-changed]" in msg and "tree.yaml changed since the run started" in msg
+    assert "the 4 finished episodes are kept" in msg and "\n" not in msg
+    kept = [json.loads(line) for line in (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode_id"] for r in kept] == order[:4] and all(r["error"] is None for r in kept)
+    # restored, the run resumes and ends as one uninterrupted run of the same tree
+    tree.write_text(tree.read_text().replace("# edited during the run\n", ""))
+    resumed = run(tree, suite, tmp_path / "out", workers=1, resume=True, force_resume=True,
+                  options={"check_tree": True})            # (the fault option is left out)
+    clean = run(tree, suite, tmp_path / "clean", workers=1, options={"check_tree": True})
+    assert by_id(resumed.records) == by_id(clean.records)

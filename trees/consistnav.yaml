@@ -32,6 +32,7 @@ params:
   dock_r_max: 0.85
   lambda_v: 1.0         # eq. (subgoal): penalty of a visited (abandoned) subgoal region (m)
   lambda_f: 2.0         # eq. (subgoal): penalty of a failed region (m)
+  lambda_side: 2.0      # eq. (subgoal) + a docking point on the far side of mu from where it was seen (m)
   # --- FSEC (Sec. 3.4) ---
   tau_strong: 0.5       # strong top candidate (SEARCH -> SUSPECT) / strong on stall
   m_persist: 2          # persistent top candidate: seen in 2 frames
@@ -91,7 +92,7 @@ root:
           tau_cons: $tau_cons
           cooldown: $cooldown
       - TrackActiveCandidate: {dock_r_min: $dock_r_min, dock_r_max: $dock_r_max, eps_d: $eps_d,
-                               lambda_v: $lambda_v, lambda_f: $lambda_f}
+                               lambda_v: $lambda_v, lambda_f: $lambda_f, lambda_side: $lambda_side}
       - selector:
           name: scan_or_execute
           children:

@@ -143,7 +143,7 @@ class UpdateResult:
 
 
 _FLOAT_FIELDS = ("c_hat", "n", "m_plus", "m_minus", "s", "iota_bar", "pi",
-                 "win_hits", "win_kappa", "win_itm_sum", "win_neg")
+                 "win_hits", "win_kappa", "win_itm_sum", "win_neg", "seen_x", "seen_y")
 _INT_FIELDS = ("f", "u", "last_update", "first_seen", "fail_count", "last_visit", "verified",
                "neg_step")
 _INT_INIT = {"f": 0, "u": 0, "last_update": -1, "first_seen": -1, "fail_count": 0,
@@ -226,7 +226,7 @@ class CandidateMemory:
 
     # -- the update ---------------------------------------------------------------------
     def update(self, positions: np.ndarray, is_target: np.ndarray, scores: np.ndarray,
-               itm: np.ndarray, t: int) -> UpdateResult:
+               itm: np.ndarray, t: int, observer_xy: np.ndarray | None = None) -> UpdateResult:
         """Fold one step's projected observations into the memory.
 
         Association (Sec. 3.3): each observation goes to the nearest candidate when that is
@@ -240,6 +240,9 @@ class CandidateMemory:
             scores: ``(K,)`` detector scores; ``y_t = score`` for target observations.
             itm: ``(K,)`` ITM scores.
             t: the step.
+            observer_xy: where the camera was (the agent's ``(x, y)``); each target
+                observation adds the unit vector from the object towards it to the
+                candidate's seen-from direction (:meth:`seen_from`).
         """
         self.snapshot_revision += 1  # snapshot counter: see __init__
         cfg = self.config
@@ -305,6 +308,12 @@ class CandidateMemory:
                         touched.append(i)
                 if first_this_step:
                     self._fold_target(i, float(scores[k]), float(itm[k]), t)
+                    if observer_xy is not None:
+                        v = np.asarray(observer_xy, dtype=np.float64)[:2] - p
+                        norm = float(np.hypot(v[0], v[1]))
+                        if norm > 1e-6:
+                            d["seen_x"][i] += v[0] / norm
+                            d["seen_y"][i] += v[1] / norm
             elif d["neg_step"][i] != t:
                 self._fold_non_target(i, t)
         self.refresh(t)
@@ -498,6 +507,17 @@ class CandidateMemory:
         d["win_kappa"][i] = 0.0
         d["win_itm_sum"][i] = 0.0
         d["win_neg"][i] = 0.0
+
+    def seen_from(self, i: int) -> tuple[np.ndarray, float]:
+        """The direction ``i`` was seen from as the target: the mean of the unit vectors from
+        the object to the camera over its target observations, as ``(unit vector,
+        strength)``; strength is the mean vector's length, 1 when every view came from one
+        direction, near 0 when from all round (or never recorded)."""
+        d = self._data
+        v = np.array([float(d["seen_x"][i]), float(d["seen_y"][i])])
+        m = max(float(d["m_plus"][i]), 1.0)
+        norm = float(np.hypot(v[0], v[1]))
+        return (v / norm if norm > 1e-9 else np.zeros(2)), min(1.0, norm / m)
 
     def window_negatives(self, i: int) -> int:
         """Look-alike frames of ``i`` since its verification window started (the m- of the

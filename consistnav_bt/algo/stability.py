@@ -79,12 +79,15 @@ def choose_subgoal(points: np.ndarray, mu: np.ndarray, visited, failed, lambda_v
 
 def docking_point(nav, mu: np.ndarray, r_min: float, r_max: float, visited, failed,
                   lambda_v: float, lambda_f: float, region_radius: float,
-                  w_agent: float = 0.1, widen: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0)):
+                  w_agent: float = 0.1, widen: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0),
+                  seen_dir: np.ndarray | None = None, lambda_side: float = 0.0):
     """The docking point of a candidate: eq. (subgoal) over ``nav.docking_points``.
 
     Tries the ring ``r_min..r_max`` around ``mu`` first (ApexNav approaches to 0.5-0.85 m of
     the object), then rings widened by the factors in ``widen`` (a large object's centre can
-    be farther than ``r_max`` from any free cell). Returns ``(x, y)`` or None.
+    be farther than ``r_max`` from any free cell). With ``seen_dir`` (the unit direction the
+    candidate was seen from, :meth:`CandidateMemory.seen_from`), a point on the other side
+    of ``mu`` costs ``lambda_side`` more (:func:`side_penalty`). Returns ``(x, y)`` or None.
     """
     for factor in widen:
         pts = np.asarray(nav.docking_points(np.asarray(mu, dtype=np.float64), r_min,
@@ -92,11 +95,29 @@ def docking_point(nav, mu: np.ndarray, r_min: float, r_max: float, visited, fail
         if len(pts) == 0:
             continue
         agent_d = np.asarray(nav.distances(pts), dtype=np.float64)
-        k = choose_subgoal(pts, mu, visited, failed, lambda_v, lambda_f, region_radius,
-                           agent_d, w_agent)
-        if k >= 0:
+        cost = subgoal_costs(pts, mu, visited, failed, lambda_v, lambda_f, region_radius,
+                             agent_d, w_agent)
+        if seen_dir is not None and lambda_side > 0.0:
+            cost = cost + side_penalty(pts, mu, seen_dir, lambda_side)
+        k = int(np.argmin(cost))
+        if math.isfinite(cost[k]):
             return pts[k].copy()
     return None
+
+
+def side_penalty(points: np.ndarray, mu: np.ndarray, seen_dir: np.ndarray, lambda_side: float) -> np.ndarray:
+    """``lambda_side`` for each point on the far side of ``mu`` from where the candidate was
+    seen (``(p - mu) . seen_dir < 0``), else 0.
+
+    The planner's docking ring round ``mu`` is navigable on both sides of a thin wall: a TV
+    against a wall seen from one room has free points in the next room 0.5 m from its
+    centre, which see only the wall (on val, ``apartment-0106-e01``: STOP 0.42 m from the TV,
+    0.89 m from its nearest view point). A detection is a line of sight, so the side it was
+    made from is a side the object can be seen from.
+    """
+    rel = np.asarray(points, dtype=np.float64).reshape(-1, 2) - np.asarray(mu, dtype=np.float64)[None, :2]
+    behind = rel @ np.asarray(seen_dir, dtype=np.float64)[:2] < 0.0
+    return lambda_side * behind.astype(np.float64)
 
 
 # -- SEARCH after a rejection ------------------------------------------------------------

@@ -47,6 +47,7 @@ from consistnav_bt.trials.evidence import EvidenceTracker, candidate_stats
 from consistnav_bt.trials.feed_client import episode_recorder
 from consistnav_bt.trials.metrics import episode_spl
 from consistnav_bt.trials.trace import TraceRecorder, scene_summary, trace_path, write_trace
+from consistnav_bt.trials.worker import check_tree_unchanged
 
 
 def path_length(positions: list[np.ndarray]) -> float:
@@ -149,6 +150,7 @@ def default_episode_fn(task: Any, context: Any) -> dict:
     scene = task.scene_spec
     compiled = compile_file(context.tree_path, overrides=dict(context.overrides),
                             registry=worker_registry(getattr(context, "home", None)))
+    check_tree_unchanged(compiled, context)
     camera, renderer = camera_of(context.config)
     world = PyBulletWorld(scene, camera,
                           odometry_noise=float(suite.protocol.get("odometry_noise", 0.0)),

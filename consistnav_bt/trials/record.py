@@ -51,7 +51,10 @@ timings              seconds: ``total``, ``setup`` (compile, world, stack), ``ti
 - ``worker-died``: the worker process ended mid-episode (``os._exit``, a native crash, a
   kill); ``traceback`` says how it ended (exit code or signal);
 - ``episode-timeout``: the episode ran past ``--episode-timeout``; its worker was killed
-  and replaced. The message starts with ``episode-timeout:``.
+  and replaced. The message starts with ``episode-timeout:``;
+- ``inputs-changed``: a tree file changed on disk after the run started; such a record is
+  never written (the runner stops the run with ``error[inputs-changed]`` and keeps the
+  episodes finished before; ``--resume`` after restoring the file runs the rest).
 
 Whatever the kind, an error record is a fault of the software, not an outcome of the
 navigation: it counts in ``errors`` and is left out of SR, SPL and the causes (the
@@ -143,7 +146,10 @@ def jsonable(value: Any) -> Any:
 
 #: The kinds of error record (``error.kind``; see the module docstring).
 EXCEPTION, WORKER_DIED, EPISODE_TIMEOUT = "exception", "worker-died", "episode-timeout"
-ERROR_KINDS: tuple[str, ...] = (EXCEPTION, WORKER_DIED, EPISODE_TIMEOUT)
+#: An episode that found its tree files changed since the run started: never written to
+#: ``episodes.jsonl`` (the runner stops the run instead; ``--resume`` re-runs it).
+INPUTS_CHANGED = "inputs-changed"
+ERROR_KINDS: tuple[str, ...] = (EXCEPTION, WORKER_DIED, EPISODE_TIMEOUT, INPUTS_CHANGED)
 
 
 def error_record(task: Any, message: str, traceback: str | None, max_steps: int = 0,

@@ -43,6 +43,7 @@ from typing import Any
 
 from consistnav_bt import paths
 from consistnav_bt.errors import InputError
+from consistnav_bt.trials.record import INPUTS_CHANGED
 from consistnav_bt.trials import identity as ident
 from consistnav_bt.trials import plan as planning
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT, run_backend
@@ -87,6 +88,12 @@ def identity(tree_path: Path, suite: Suite, seed: int, overrides: dict, episode_
     config = {"camera": suite.camera_settings(), **(config or {})}
     return ident.build(tree_path, compiled, registry, suite, seed, overrides, episode_fn,
                        options=options, config=config)
+
+
+def run_tree_digests(run_id: dict) -> dict[str, str]:
+    """``{file label: sha256}`` of the tree files in a run's identity (``inputs`` of kind tree)."""
+    return {name: spec["sha256"] for name, spec in (run_id.get("inputs") or {}).items()
+            if isinstance(spec, dict) and spec.get("kind") == "tree"}
 
 
 def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | Path, *,
@@ -165,10 +172,14 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
                                  snapshots=snapshots, cause_params=cause_params or CauseParams(),
                                  options=dict(options or {}), config=dict(config or {}),
                                  home=str(paths.home()) if paths.home() else None,
-                                 feed=feed_at)
+                                 feed=feed_at, tree_digests=run_tree_digests(run_id))
+        changed: list[str] = []
         with TrialProgress(len(tasks), done, label=label or run_id["tree"],
                            enabled=progress) as bar:
             def on_result(record: dict) -> None:
+                if (record.get("error") or {}).get("kind") == INPUTS_CHANGED:
+                    changed.append(record["error"]["message"])    # not recorded: --resume runs it
+                    return
                 store.append(record)
                 bar.update(record)
                 if feed_at is not None:
@@ -176,6 +187,12 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
 
             run_backend(backend, todo, episode_fn, context, on_result, workers=workers,
                         address=address, episode_timeout=episode_timeout)
+        if changed:
+            kept = sum(1 for r in store.records if r["episode_id"] in planned)
+            raise InputError(f"{changed[0]}: {len(changed)} episodes were not run, so the run does not "
+                             f"mix two trees; the {kept} finished episodes are kept in {out_dir}; "
+                             f"restore the file and --resume, or start a new run in another folder",
+                             str(tree_path), code="inputs-changed")
         order = {t.episode_id: t.index for t in tasks}
         records = sorted((r for r in store.records if r["episode_id"] in planned),
                          key=lambda r: order[r["episode_id"]])

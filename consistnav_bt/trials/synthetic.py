@@ -20,7 +20,10 @@ same record.
 - Fault injection, from ``options["faults"]``: ``{"raise": [ids], "exit": [ids],
   "block": [ids]}`` makes the named episodes raise an exception, end their worker process
   with ``os._exit(3)``, or block for ever (a leaf stuck in a call that never returns: only
-  ``--episode-timeout`` ends it).
+  ``--episode-timeout`` ends it); ``"edit_tree": [ids]`` makes them append a comment to the
+  tree file first, as a user editing the tree during a run would. With
+  ``options["check_tree"]`` every episode compiles the tree and checks it against the run's
+  as the real episode does (:func:`~consistnav_bt.trials.worker.check_tree_unchanged`).
 """
 
 from __future__ import annotations
@@ -87,6 +90,14 @@ def synthetic_episode(task: Any, context: Any) -> dict:
         os._exit(3)
     if task.episode_id in faults.get("block", ()):
         _block_forever()
+    if task.episode_id in faults.get("edit_tree", ()):        # the tree edited during the run
+        with open(context.tree_path, "a", encoding="utf-8") as f:
+            f.write("# edited during the run\n")
+    if opts.get("check_tree"):                  # compile as the real episode does, and check it
+        from consistnav_bt.tree import compile_file
+        from consistnav_bt.trials.worker import check_tree_unchanged
+
+        check_tree_unchanged(compile_file(context.tree_path, overrides=dict(context.overrides)), context)
     spec: SyntheticSpec = task.spec
     rng = np.random.default_rng(task.seed)
     max_steps = context.max_steps

@@ -37,8 +37,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from consistnav_bt.trials.causes import CauseParams, assign_cause
-from consistnav_bt.trials.record import (EPISODE_TIMEOUT, EXCEPTION, RECORD_FIELDS, WORKER_DIED,
-                                         error_record, jsonable)
+from consistnav_bt.trials.record import (EPISODE_TIMEOUT, EXCEPTION, INPUTS_CHANGED, RECORD_FIELDS,
+                                         WORKER_DIED, error_record, jsonable)
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,10 @@ class EpisodeContext:
         feed: where to send the episodes' snapshot lines live, a
             :class:`~consistnav_bt.trials.feed.FeedAddress` (``trial --live``, ``--groot2``),
             or None. Not part of the run's identity: watching a run does not change it.
+        tree_digests: ``{file label: sha256}`` of the tree files as the run read them when
+            it started (``run.json``'s tree inputs). Each episode compiles the tree from
+            disk and checks it against these (:func:`check_tree_unchanged`): a tree edited
+            during a run would otherwise give one run the episodes of two trees.
     """
 
     tree_path: str
@@ -74,6 +78,7 @@ class EpisodeContext:
     home: str | None = None
     config: dict = field(default_factory=dict)
     feed: Any = None
+    tree_digests: dict = field(default_factory=dict)
 
     @property
     def max_steps(self) -> int:
@@ -89,6 +94,23 @@ class EpisodeContext:
 
 
 EpisodeFn = Callable[[Any, EpisodeContext], dict]
+
+
+class TreeChanged(Exception):
+    """A tree file differs from the one the run started with (see ``tree_digests``)."""
+
+
+def check_tree_unchanged(compiled: Any, context: EpisodeContext) -> None:
+    """Raise :class:`TreeChanged` naming the first tree file whose text differs from the
+    run's (a file the run read that this compile did not, or the other way round, too)."""
+    if not context.tree_digests:
+        return
+    from consistnav_bt.trials.identity import tree_inputs
+
+    now = {k: v["sha256"] for k, v in tree_inputs(compiled).items()}
+    for name in sorted(set(now) | set(context.tree_digests)):
+        if now.get(name) != context.tree_digests.get(name):
+            raise TreeChanged(f"{name} changed since the run started")
 
 
 def warm_up_worker(episode_fn: EpisodeFn, context: EpisodeContext) -> None:
@@ -125,6 +147,8 @@ def run_guarded(episode_fn: EpisodeFn, task: Any, context: EpisodeContext) -> di
     try:
         fields = episode_fn(task, context)
         record = finish_record(task, fields, context)
+    except TreeChanged as exc:
+        record = error_record(task, str(exc), "", max_steps=context.max_steps, kind=INPUTS_CHANGED)
     except Exception as exc:  # noqa: BLE001 - an episode's failure must not end the run
         record = error_record(task, f"{type(exc).__name__}: {exc}", traceback.format_exc(),
                               max_steps=context.max_steps, kind=EXCEPTION)
