@@ -13,7 +13,9 @@
 #     on arrival (within arrive_radius of the approach point, or at it); after look_steps
 #     frames there without, reject the track and explore again.
 #
-# Its few thresholds are the params below (override with --set NAME=VALUE).
+# Its few thresholds are the params below (override with --set NAME=VALUE). Frozen on
+# 2026-12-22 after a sweep on val's first 40 episodes (docs/results.md, "The careful peer's
+# thresholds"): none of n_frames 3 / 6, itm_threshold 0.15 / 0.25, look_steps 12 beat them.
 #   consistnav-bt validate trees/peers/careful.yaml
 #   consistnav-bt trial --tree trees/peers/careful.yaml --suite smoke --out runs/careful-smoke
 version: 1
