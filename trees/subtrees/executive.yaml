@@ -50,7 +50,7 @@ params:
   lambda_r: 0.3         # SEARCH: frontier score penalty near a failed region F_t (10 m of detour) ...
   reject_radius: 2.0    # ... within this distance of it (m)
   final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
-  dominance: view       # the gate's m+ > m- over the current view's window (episode: the paper's counts)
+  dominance: view       # the gate's m+ > m- over the current view's window (episode: the paper's counts; each view keeps its own window either way)
 root:
   selector:
     name: executive
