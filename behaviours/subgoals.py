@@ -16,7 +16,7 @@ from py_trees.common import Status
 
 from consistnav_bt.algo import states
 from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores,
-                                          turn_toward)
+                                          keep_recovery_subgoal, turn_toward)
 from consistnav_bt.engine import blackboard
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 from consistnav_bt.task import STOP
@@ -94,7 +94,6 @@ class RecoverySubgoal(Leaf):
         pose, step = self.read("/obs/pose"), self.read("/obs/step")
         nav = self.nav_query()
         held = self.read_or("/plan/wander", None)
-        goal = None
         if held is not None and keep_recovery_subgoal(held, pose, step, nav, self.p.reach_radius,
                                                       self.p.hold_steps):
             goal = np.asarray(held["xy"], dtype=float)
@@ -108,19 +107,6 @@ class RecoverySubgoal(Leaf):
         self.write("/plan/subgoal", goal if goal is not None else np.asarray(pose[:2], dtype=float))
         self.write("/plan/subgoal_kind", "recovery")
         return OK
-
-
-def keep_recovery_subgoal(held: dict, pose, step: int, nav, reach_radius: float, hold_steps: int) -> bool:
-    """Whether :class:`RecoverySubgoal` keeps the subgoal it holds (``held``: ``xy``, the
-    step it was chosen ``since`` and the last ``step`` it was written): only if it was
-    written on the previous step, is younger than ``hold_steps``, is not reached (farther
-    than ``reach_radius``) and is still free and reachable."""
-    if held.get("step") != step - 1 or step - held.get("since", step) >= hold_steps:
-        return False
-    xy = np.asarray(held["xy"], dtype=float)
-    if math.hypot(xy[0] - float(pose[0]), xy[1] - float(pose[1])) <= reach_radius:
-        return False
-    return bool(nav.is_free(xy)) and math.isfinite(float(nav.distance(xy)))
 
 
 class SearchFrontierSubgoal(Leaf):

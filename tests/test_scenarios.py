@@ -458,3 +458,24 @@ def test_target_mislabelled_from_its_docking_point_is_confirmed_from_another_sid
     assert ("VERIFY", "FINAL_APPROACH", "verified") in p
     assert r.stopped and r.final_state == "SUCCESS"
 
+
+
+def test_each_verification_view_starts_its_own_window(trees):
+    # fresh_window: the gate judges what the new side shows, not the frames of the last one.
+    # A sofa called "bed" from within 1 m: the docking point fills the window with look-alike
+    # frames, the gate fails there (dominance: view) and VERIFY moves on to other viewpoints
+    windows = []                                  # (step, view, h, look-alike frames)
+
+    def on_tick(step, store):
+        p, mem, a = store.get("/exec/pursuit"), store.get("/memory/pcm"), store.get("/exec/active")
+        if store["/exec/state"] == "VERIFY" and p is not None and a is not None and a >= 0:
+            windows.append((step, p.view, p.view_started, mem.window(a)[0], mem.window_negatives(a)))
+
+    script = Script(target="sofa", seed=1, max_steps=250, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((3.0, 1.0), "sofa", score=0.8, itm=0.3, near_category="bed", near_range=1.0)])
+    Harness(script).run(trees["full"], on_tick=on_tick)
+    changes = [k for k in range(1, len(windows))
+               if windows[k][1] > windows[k - 1][1] and windows[k][0] == windows[k][2]]
+    assert changes
+    assert any(windows[k - 1][3] + windows[k - 1][4] > 0 for k in changes)   # frames before ...
+    assert all(windows[k][3:] == (0, 0) for k in changes)                   # ... none after

@@ -11,7 +11,8 @@ thin over them and run after ``PlanAction``, in the order the YAML file lists th
 * stall detection: :class:`StallTracker` (the stall counter s_t), :func:`stalled` (K_s, with
   d_best and eps_d tracked by :class:`consistnav_bt.algo.executive.Pursuit`),
   :func:`stall_response` (verification, recovery or failover by strength and proximity);
-* bounded recovery: :class:`RecoveryState` (the escape budget B_r), :func:`escape_subgoal`;
+* bounded recovery: :class:`RecoveryState` (the escape budget B_r), :func:`escape_subgoal`,
+  :func:`keep_recovery_subgoal`;
 * verified stop: :func:`stop_outside_success`, :func:`turn_toward` (the heading reset).
 
 Angles: theta is counter-clockwise from +x; LEFT turns counter-clockwise (theta grows).
@@ -67,12 +68,15 @@ def subgoal_costs(points: np.ndarray, mu: np.ndarray, visited, failed, lambda_v:
 
 def choose_subgoal(points: np.ndarray, mu: np.ndarray, visited, failed, lambda_v: float,
                    lambda_f: float, region_radius: float, agent_d: np.ndarray | None = None,
-                   w_agent: float = 0.0) -> int:
-    """gamma_t* of eq. (subgoal): the index of the cheapest point, or -1 (none, or all inf)."""
+                   w_agent: float = 0.0, extra: np.ndarray | None = None) -> int:
+    """gamma_t* of eq. (subgoal): the index of the cheapest point, or -1 (none, or all inf).
+    ``extra``: a cost per point added to the objective (e.g. :func:`side_penalty`)."""
     if len(points) == 0:
         return -1
     cost = subgoal_costs(points, mu, visited, failed, lambda_v, lambda_f, region_radius,
                          agent_d, w_agent)
+    if extra is not None:
+        cost = cost + extra
     k = int(np.argmin(cost))
     return k if math.isfinite(cost[k]) else -1
 
@@ -95,12 +99,11 @@ def docking_point(nav, mu: np.ndarray, r_min: float, r_max: float, visited, fail
         if len(pts) == 0:
             continue
         agent_d = np.asarray(nav.distances(pts), dtype=np.float64)
-        cost = subgoal_costs(pts, mu, visited, failed, lambda_v, lambda_f, region_radius,
-                             agent_d, w_agent)
-        if seen_dir is not None and lambda_side > 0.0:
-            cost = cost + side_penalty(pts, mu, seen_dir, lambda_side)
-        k = int(np.argmin(cost))
-        if math.isfinite(cost[k]):
+        extra = side_penalty(pts, mu, seen_dir, lambda_side) \
+            if seen_dir is not None and lambda_side > 0.0 else None
+        k = choose_subgoal(pts, mu, visited, failed, lambda_v, lambda_f, region_radius,
+                           agent_d, w_agent, extra)
+        if k >= 0:
             return pts[k].copy()
     return None
 
@@ -388,6 +391,21 @@ def escape_subgoal(pose: np.ndarray, nav, failed, radius: float, region_radius: 
     cost = np.where(free & np.isfinite(dist), cost, np.inf)
     k = int(np.argmin(cost))
     return pts[k].copy() if math.isfinite(cost[k]) else None
+
+
+def keep_recovery_subgoal(held: dict, pose, step: int, nav, reach_radius: float, hold_steps: int) -> bool:
+    """Whether a held recovery subgoal is kept (``RecoverySubgoal``; ``held``: ``xy``, the
+    step it was chosen ``since`` and the last ``step`` it was written): only if it was
+    written on the previous step, is younger than ``hold_steps``, is not reached (farther
+    than ``reach_radius``) and is still free and reachable. Chosen afresh every step, an
+    escape "away from the heading" is always straight behind the agent, which then turns on
+    the spot."""
+    if held.get("step") != step - 1 or step - held.get("since", step) >= hold_steps:
+        return False
+    xy = np.asarray(held["xy"], dtype=float)
+    if math.hypot(xy[0] - float(pose[0]), xy[1] - float(pose[1])) <= reach_radius:
+        return False
+    return bool(nav.is_free(xy)) and math.isfinite(float(nav.distance(xy)))
 
 
 # -- verified stop -------------------------------------------------------------------------
