@@ -258,8 +258,10 @@ class NavigationStack:
         if not found:
             self._frontiers = []
             return self._frontiers
+        nav = self.nav()
+        found = reachable_waypoints(found, nav)
         waypoints = np.array([wp for _, wp in found])
-        dist = self.nav().distances(waypoints)
+        dist = nav.distances(waypoints)
         values = self.values.value_at(waypoints)
         self._frontiers = [Frontier(waypoint=wp, size=len(cells), value=float(v), distance=float(d))
                            for (cells, wp), v, d in zip(found, values, dist)]
@@ -277,6 +279,35 @@ class NavigationStack:
             return LEFT, None
         action = follow_path(self.pose, path, self.params["lookahead_m"], self.params["turn_threshold_deg"])
         return action, path
+
+
+def reachable_waypoints(found: list[tuple[np.ndarray, np.ndarray]], nav: GeodesicNav
+                        ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Frontiers ``[(cells_xy, waypoint_xy)]`` with each unreachable waypoint moved to the
+    reachable cell of its frontier nearest the frontier's mean (kept if none is reachable).
+
+    The extractor's waypoint is the navigable frontier cell nearest the mean; navigable is
+    not reachable: a pocket between a plant and a wall, or a strip of explored floor seen
+    through a gap narrower than the agent, is free of inflated obstacles yet cut off from
+    the agent. A frontier whose waypoint lies there had an infinite planner distance
+    although most of its cells could be driven to, so SEARCH counted the frontiers as
+    exhausted and wandered (``apartment-0120-e03`` of val: 180 steps of recovery beside
+    four frontiers, each reachable a metre from its waypoint).
+    """
+    if not found:
+        return found
+    wps = np.array([wp for _, wp in found], dtype=float)
+    ok_wp = nav.reachable(wps)
+    if ok_wp.all():
+        return found
+    out = list(found)
+    for k in np.flatnonzero(~ok_wp):
+        cells = np.asarray(found[k][0], dtype=float)
+        ok = nav.reachable(cells)
+        if ok.any():
+            c = cells[ok]
+            out[k] = (found[k][0], c[np.argmin(((c - cells.mean(axis=0)) ** 2).sum(axis=1))].copy())
+    return out
 
 
 def _box_ones(box: tuple[int, int, int, int]) -> np.ndarray:

@@ -354,6 +354,20 @@ class GeodesicNav:
         inside = goals[self.planner.frame.inside(self.planner.frame.to_cell(goals))]
         return self.planner.distances(self._field(inside if len(inside) else None), goals)
 
+    def reachable(self, goals_xy: np.ndarray) -> np.ndarray:
+        """``bool[K]``: a planner path from the agent to each of ``goals_xy (K, 2)`` exists
+        (the agent's distance field is finite there; no path is traced)."""
+        goals = np.atleast_2d(np.asarray(goals_xy, dtype=float))
+        if len(goals) == 0:
+            return np.zeros(0, dtype=bool)
+        frame = self.planner.frame
+        rc = frame.to_cell(goals)
+        inside = frame.inside(rc)
+        field = self._field(goals[inside] if inside.any() else None)
+        if field is None:
+            return np.zeros(len(goals), dtype=bool)
+        return np.isfinite(field.at_cells(rc))
+
     def is_free(self, xy: np.ndarray) -> bool:
         return bool(self.planner.is_free_xy(np.asarray(xy, float))[0])
 
