@@ -66,7 +66,8 @@ class NextVerifyView(ExecutiveLeaf):
     the next viewpoint with
     :func:`stability.view_point`: a free, reachable point ``view_r_min..view_r_max`` from the
     candidate's centre mu whose bearing from mu differs by at least ``view_change_deg`` from
-    every view so far (the docking point is view 0) - the nearest such point to the agent.
+    every view so far (the docking point is view 0) - the nearest such point to the agent,
+    and no farther than ``max_path`` by the planner (farther, the point is across a wall).
     VERIFY's subgoal becomes that point; there the agent holds and faces mu again
     (``FaceCandidateAtDock``) while the verification window keeps filling. A candidate
     confirmed from the new side passes the gate, and FINAL_APPROACH drives back to its
@@ -90,6 +91,9 @@ class NextVerifyView(ExecutiveLeaf):
         "r_stop": Param(float, 0.28, "the docking point counts as reached when d_best is at most this (m); the tree passes r_stop", range=(0.0, 5.0)),
         "tau_itm": Param(float, 0.12, "another view only for a candidate whose ITM history iota_bar is at least this; the tree passes tau_itm", range=(0.0, 1.0)),
         "lambda_f": Param(float, 2.0, "cost of a viewpoint in a failed region F_t (m)", range=(0.0, 100.0)),
+        "max_path": Param(float, 3.0, "a viewpoint farther than this by the planner is behind a wall, not "
+                          "another side (m); 3 m: the verify budget's steps less the looks, half of them "
+                          "FORWARD at 0.25 m", range=(0.0, 100.0)),
         "fresh_window": Param(bool, False, "restart the verification window at each new viewpoint, so "
                               "the gate judges what this side shows (VerifiedGate dominance: view)"),
         "region_radius": Param(float, 0.4, "a point within this of a failed region's centre is in it (m)", range=(0.0, 5.0)),
@@ -110,7 +114,8 @@ class NextVerifyView(ExecutiveLeaf):
             return NO
         found = view_point(self.nav_query(), mem.mu[i], self.p.view_r_min, self.p.view_r_max,
                            pursuit.bearings, math.radians(self.p.view_change_deg),
-                           self.read("/exec/failed_regions"), self.p.lambda_f, self.p.region_radius)
+                           self.read("/exec/failed_regions"), self.p.lambda_f, self.p.region_radius,
+                           max_path=self.p.max_path)
         if found is None:
             self.feedback_message = "no free side left"
             return NO

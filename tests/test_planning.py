@@ -187,3 +187,26 @@ def test_distances_outside_the_explored_window_extend_the_field():
     far = np.array([[4.5, 4.5], [-4.0, 3.0]])
     d = nav.distances(far)
     assert np.all(np.isfinite(d)) and np.allclose(d, np.linalg.norm(far, axis=1), rtol=0.05)
+
+
+def test_unreachable_frontier_waypoint_moves_to_the_reachable_cell_nearest_the_mean():
+    """A frontier whose middle runs through a closed pocket: the waypoint leaves the pocket."""
+    from consistnav_bt.stack.navigation import reachable_waypoints
+
+    occ = _map()
+    _wall(occ, -0.5, -0.5, 0.5, -0.4)
+    _wall(occ, -0.5, 0.4, 0.5, 0.5)
+    _wall(occ, -0.5, -0.5, -0.4, 0.5)
+    _wall(occ, 0.4, -0.5, 0.5, 0.5)          # a closed pocket round the origin
+    pl = _planner(occ)
+    nav = GeodesicNav(pl, np.array([3.0, 0.0]))
+    cells = np.array([[x, 0.0] for x in np.arange(-2.0, 2.01, 0.05)])   # a frontier across it
+    inside = np.array([0.0, 0.0])
+    assert not nav.reachable(inside[None])[0]
+    (kept, wp), = reachable_waypoints([(cells, inside)], nav)
+    assert kept is cells
+    assert nav.reachable(wp[None])[0] and math.isfinite(nav.distance(wp))
+    assert 0.5 < np.linalg.norm(wp) < 1.0      # the reachable cell nearest the middle, just outside
+    assert reachable_waypoints([(cells, wp)], nav)[0][1] is wp   # a reachable waypoint is kept
+    boxed = cells[np.abs(cells[:, 0]) < 0.3]
+    assert reachable_waypoints([(boxed, inside)], nav)[0][1] is inside   # none reachable: kept

@@ -253,3 +253,27 @@ def test_memory_records_the_direction_a_candidate_was_seen_from():
     assert direction[0] < -0.9 and strength > 0.9
     mem.update(np.array([[0.0, 0.0]]), np.array([True]), np.array([0.8]), np.array([0.3]), 3)  # no observer
     assert mem.seen_from(0)[1] < 1.0                        # a frame without one dilutes it
+
+
+def test_verify_viewpoint_is_never_behind_a_wall():
+    # a sofa against a wall (x 0.35-0.45, open only at y > 4.5): its other side is the next
+    # room, a 9 m drive; VERIFY looked from there for 60 steps before max_path (val's
+    # apartment-0113-e03)
+    from consistnav_bt.algo.stability import view_point
+    from consistnav_bt.stack.mapping.occupancy import OccupancyMap, Window
+    from consistnav_bt.stack.planning.geodesic import GeodesicNav, GeodesicPlanner
+
+    occ = OccupancyMap(size_m=12.0)
+    occ.ensure_frame(np.zeros(3))
+    occ.explored[:] = True
+    occ.explored_window = Window(0, occ.shape[0], 0, occ.shape[1])
+    a, b = occ.frame.to_cell(np.array([0.35, -6.0])), occ.frame.to_cell(np.array([0.45, 4.5]))
+    occ.evidence[a[0]:b[0] + 1, a[1]:b[1] + 1] = 5
+    pl = GeodesicPlanner(occ)
+    pl.mark_dirty(Window(0, occ.shape[0], 0, occ.shape[1]))
+    nav = GeodesicNav(pl, np.array([-0.6, 0.0]))          # at the docking point, west of mu
+    mu = np.array([0.1, 0.0])
+    args = (nav, mu, 0.9, 1.3, [math.pi], math.radians(90.0), [], 2.0, 0.4)
+    far = view_point(*args)
+    assert far is not None and far[0][0] > 0.45 and nav.distance(far[0]) > 6.0   # the next room
+    assert view_point(*args, max_path=3.0) is None       # no other side: the view is over

@@ -51,7 +51,8 @@ params:
   looks: 8              # ... 8 steps facing the candidate at each, ...
   view_change_deg: 90   # ... each at least 90 deg round the candidate from the others, ...
   view_r_min: 0.9       # ... 0.9-1.3 m from its centre: beside a chair the depth camera
-  view_r_max: 1.3       #     (>= 0.5 m) does not see it
+  view_r_max: 1.3       #     (>= 0.5 m) does not see it, ...
+  view_max_path: 3.0    # ... and at most 3 m away by the planner (farther is behind a wall)
   revisit_after: 100    # SEARCH with no frontier left goes back to where the target was seen,
                         #   to candidates the agent has not been near for this many steps
   lambda_r: 0.3         # SEARCH after a rejection: a frontier within reject_radius of a failed
@@ -111,7 +112,8 @@ root:
                                      tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm, dominance: $dominance,
                                      verify_budget: $verify_budget, views: $views, looks: $looks,
                                      view_change_deg: $view_change_deg, view_r_min: $view_r_min,
-                                     view_r_max: $view_r_max, revisit_after: $revisit_after,
+                                     view_r_max: $view_r_max, view_max_path: $view_max_path,
+                                     revisit_after: $revisit_after,
                                      lambda_r: $lambda_r, reject_radius: $reject_radius}
                         - state:                   # the failure loop's hub
                             is: FAILOVER

@@ -150,14 +150,17 @@ def bearing_from(center, xy) -> float:
 
 def view_point(nav, mu: np.ndarray, r_min: float, r_max: float, bearings, min_sep: float,
                failed, lambda_f: float, region_radius: float,
-               widen: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0)):
+               widen: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0), max_path: float = math.inf):
     """The next viewpoint of VERIFY: a free, reachable point ``r_min..r_max`` from ``mu``
     whose bearing from ``mu`` differs from every bearing in ``bearings`` by at least
     ``min_sep`` (rad) - the candidate seen from another side.
 
     Among those, the nearest to the agent (planner distance), plus ``lambda_f`` for a point
     in a failed region. The ring is widened like the docking ring (a bed's centre is far from
-    any free cell). Returns ``((x, y), bearing)``, or None when no side is left.
+    any free cell). A point whose planner distance from the agent exceeds ``max_path`` is
+    not another side of the candidate but the far side of a wall (the ring round a sofa
+    against a wall reaches into the next room, a 4-6 m drive away): it is never chosen.
+    Returns ``((x, y), bearing)``, or None when no side is left.
     """
     mu = np.asarray(mu, dtype=np.float64)[:2]
     for factor in widen:
@@ -170,9 +173,9 @@ def view_point(nav, mu: np.ndarray, r_min: float, r_max: float, bearings, min_se
             ok &= np.abs((angles - b + math.pi) % (2.0 * math.pi) - math.pi) >= min_sep - 1e-9
         if not ok.any():
             continue
-        cost = np.asarray(nav.distances(pts), dtype=np.float64)
-        cost = cost + lambda_f * in_regions(pts, failed, region_radius)
-        cost = np.where(ok & np.isfinite(cost), cost, np.inf)
+        path = np.asarray(nav.distances(pts), dtype=np.float64)
+        cost = path + lambda_f * in_regions(pts, failed, region_radius)
+        cost = np.where(ok & np.isfinite(cost) & (path <= max_path), cost, np.inf)
         k = int(np.argmin(cost))
         if math.isfinite(cost[k]):
             return pts[k].copy(), float(angles[k])

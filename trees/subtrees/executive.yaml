@@ -46,6 +46,7 @@ params:
   view_change_deg: 90   # each new viewpoint at least this far round the candidate (deg)
   view_r_min: 0.9       # viewpoints 0.9-1.3 m from the candidate's centre (widened if none is
   view_r_max: 1.3       #   free): beside a chair the depth camera (>= 0.5 m) does not see it
+  view_max_path: 3.0    # ... and no farther than 3 m by the planner: farther is behind a wall
   revisit_after: 100    # SEARCH without frontiers revisits candidates not seen close for this long
   lambda_r: 0.3         # SEARCH: frontier score penalty near a failed region F_t (10 m of detour) ...
   reject_radius: 2.0    # ... within this distance of it (m)
@@ -141,7 +142,7 @@ root:
                         - NextVerifyView: {views: $views, view_change_deg: $view_change_deg,
                                            view_r_min: $view_r_min, view_r_max: $view_r_max,
                                            r_stop: $r_stop, tau_itm: $tau_itm,
-                                           fresh_window: true}
+                                           max_path: $view_max_path, fresh_window: true}
                   - sequence:            # not confirmed from any side: the candidate failed
                       name: verify_timeout
                       children:
