@@ -18,7 +18,7 @@ from py_trees.common import Status
 from consistnav_bt.algo import states
 from consistnav_bt.algo.executive import Pursuit
 from consistnav_bt.algo.memory import CandidateMemory, PCMConfig, observations
-from consistnav_bt.algo.stability import bearing_from, docking_point
+from consistnav_bt.algo.stability import bearing_from, docking_point, moved_view_point
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 
 OK, NO = Status.SUCCESS, Status.FAILURE
@@ -105,7 +105,9 @@ class TrackActiveCandidate(ExecutiveLeaf):
     candidate (``rank_hold``), into ``/exec/pursuit``. In VERIFY it also keeps the
     verification views: a VERIFY just entered starts at view 0, the docking point (its
     bearing from mu recorded), and ``d_view`` is the planner distance to the current
-    viewpoint (``NextVerifyView`` moves to the next one). Always SUCCESS.
+    viewpoint (``NextVerifyView`` moves to the next one; a viewpoint that stops being free
+    or reachable is moved to the nearest point within 0.5 m that is,
+    :func:`stability.moved_view_point`). Always SUCCESS.
 
     Usage in YAML::
 
@@ -175,5 +177,12 @@ class TrackActiveCandidate(ExecutiveLeaf):
         entered = self.read("/exec/entered_step")
         if pursuit.verify_entered != entered:
             pursuit.begin_views(t, entered, None if dock is None else bearing_from(mem.mu[active], dock))
-        pursuit.d_view = (pursuit.d_now if pursuit.view_xy is None
-                          else float(nav.distance(np.asarray(pursuit.view_xy))))
+        if pursuit.view_xy is None:
+            pursuit.d_view = pursuit.d_now
+            return
+        pursuit.d_view = float(nav.distance(np.asarray(pursuit.view_xy)))
+        if not math.isfinite(pursuit.d_view):
+            moved = moved_view_point(nav, pursuit.view_xy)
+            if moved is not None:
+                pursuit.view_xy = (float(moved[0]), float(moved[1]))
+                pursuit.d_view = float(nav.distance(moved))

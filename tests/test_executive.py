@@ -198,6 +198,28 @@ def test_track_active_candidate_chooses_docking_point_and_distances():
     assert dock[0] < mem.mu[0][0]
 
 
+def test_a_verify_viewpoint_that_stops_being_free_is_moved_not_left_at_inf():
+    # the map fills in round the viewpoint as the agent drives there: left where it was, its
+    # distance was inf, the stall detector saw no progress and failed a true target (val's
+    # apartment-0111-e00 at its third view)
+    from consistnav_bt.stack.harness import EuclideanNav
+
+    mem = _memory_with_candidate()
+    bounds = (-10.0, -10.0, 10.0, 10.0)
+    text = "version: 1\nname: t\nroot: {TrackActiveCandidate: {dock_r_min: 0.5, dock_r_max: 0.85}}\n"
+    ct = _tick(text, {"/memory/pcm": mem, "/exec/active": 0, "/obs/step": 4, "/exec/state": "VERIFY",
+                      "/exec/entered_step": 4, "/map/nav": EuclideanNav(np.zeros(2), [], bounds)})
+    store = blackboard.storage()
+    p = store["/exec/pursuit"]
+    p.next_view(5, (2.0, 1.1), math.pi / 2)
+    store["/map/nav"] = EuclideanNav(np.zeros(2), [(1.9, 1.0, 2.1, 1.2)], bounds)   # now an obstacle
+    store["/obs/step"] = 6
+    ct.tree.tick()
+    assert p.view == 1 and p.view_xy != (2.0, 1.1)
+    assert math.isfinite(p.d_view) and 0.0 < math.dist(p.view_xy, (2.0, 1.1)) <= 0.5 + 1e-9
+    assert store["/map/nav"].is_free(np.asarray(p.view_xy))
+
+
 def test_stop_on_success_only_in_success():
     text = "version: 1\nname: t\nroot: StopOnSuccess\n"
     _tick(text, {"/plan/proposed_action": "FORWARD"})

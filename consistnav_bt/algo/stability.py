@@ -182,6 +182,19 @@ def view_point(nav, mu: np.ndarray, r_min: float, r_max: float, bearings, min_se
     return None
 
 
+def moved_view_point(nav, xy, radius: float = 0.5):
+    """A viewpoint that stopped being free or reachable (the map filled in round it as the
+    agent drove there), moved to the free, reachable point within ``radius`` of it nearest
+    to it; None if there is none. Without the move the distance to the viewpoint turned
+    inf, the stall detector saw no progress, and a true target was failed on the way to
+    its third view (val's apartment-0111-e00)."""
+    xy = np.asarray(xy, dtype=np.float64)[:2]
+    pts = np.asarray(nav.docking_points(xy, 0.05, radius)).reshape(-1, 2)
+    if len(pts) == 0:
+        return None
+    return pts[int(np.argmin(np.linalg.norm(pts - xy, axis=1)))].copy()
+
+
 # -- anti-spin ---------------------------------------------------------------------------
 
 def angle_diff(a: float, b: float) -> float:
