@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import executive as fsec
-from consistnav_bt.algo.stability import view_point
+from consistnav_bt.algo.stability import docking_point, view_point
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
 
 OK, NO = Status.SUCCESS, Status.FAILURE
@@ -145,6 +146,57 @@ class RecordVerified(ExecutiveLeaf):
         if mem is None or not 0 <= i < len(mem):
             return NO
         mem.mark_verified(i, self.read("/obs/step"))
+        return OK
+
+
+class DockWhereVerified(ExecutiveLeaf):
+    """After the verified gate passed at a viewpoint other than the docking point, dock on
+    the side the candidate was confirmed from.
+
+    VERIFY's later viewpoints exist because the docking point did not confirm the candidate
+    (:class:`NextVerifyView`): from there the detector saw it as a look-alike, or not at
+    all. Driving back there to stop costs path and, for a TV against a wall, ends beside it
+    where it is not in view (val's ``apartment-0106-e01`` and ``-0110-e01``: verified from
+    the second or third view, STOP 0.4 m from the TV after a 15-19 step drive back, 0.5-0.6 m
+    from its nearest view point). So the docking point becomes the point of the docking
+    ring nearest the agent (eq. (subgoal) with ``w_agent`` weighting the agent's planner
+    distance, and the side penalty for points on the far side of mu from the agent).
+    Nothing changes when the gate passed at the docking point (view 0). Always SUCCESS.
+
+    Usage in YAML::
+
+        - sequence: [VerifiedGate, RecordVerified, DockWhereVerified, transition: FINAL_APPROACH]
+    """
+
+    PARAMS = {
+        "dock_r_min": Param(float, 0.5, "docking points lie at least this far from the centre mu (m)", range=(0.0, 5.0)),
+        "dock_r_max": Param(float, 0.85, "docking points lie at most this far from mu (m), widened if none is free", range=(0.05, 5.0)),
+        "w_agent": Param(float, 1.0, "weight of the agent's planner distance to the docking point", range=(0.0, 100.0)),
+        "lambda_side": Param(float, 2.0, "penalty of a point on the far side of mu from the agent (m)", range=(0.0, 100.0)),
+        "lambda_v": Param(float, 1.0, "lambda_v of eq. (subgoal) (m)", range=(0.0, 100.0)),
+        "lambda_f": Param(float, 2.0, "lambda_f of eq. (subgoal) (m)", range=(0.0, 100.0)),
+        "region_radius": Param(float, 0.4, "a point within this of a region's centre is in it (m)", range=(0.0, 5.0)),
+    }
+    READS = ("/memory/pcm", "/exec/active", "/exec/pursuit", "/obs/pose", "/map/nav", "/episode/stack",
+             "/exec/visited", "/exec/failed_regions")
+
+    def update(self) -> Status:
+        mem, i, pursuit = self.memory(), self.read("/exec/active"), self.pursuit()
+        if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i or pursuit.view == 0:
+            return OK
+        mu = np.asarray(mem.mu[i], dtype=float)[:2]
+        rel = np.asarray(self.read("/obs/pose"), dtype=float)[:2] - mu
+        norm = float(np.hypot(*rel))
+        dock = docking_point(self.nav_query(), mu, self.p.dock_r_min, self.p.dock_r_max,
+                             self.read("/exec/visited"), self.read("/exec/failed_regions"),
+                             self.p.lambda_v, self.p.lambda_f, self.p.region_radius, self.p.w_agent,
+                             seen_dir=rel / norm if norm > 1e-6 else None, lambda_side=self.p.lambda_side)
+        if dock is None:
+            return OK
+        mem.set_dock(i, dock)
+        pursuit.d_best = pursuit.ref = math.inf
+        pursuit.since_improve = 0
+        self.feedback_message = f"docking point moved to ({dock[0]:.2f}, {dock[1]:.2f}), the side of view {pursuit.view}"
         return OK
 
 

@@ -220,6 +220,27 @@ def test_a_verify_viewpoint_that_stops_being_free_is_moved_not_left_at_inf():
     assert store["/map/nav"].is_free(np.asarray(p.view_xy))
 
 
+def test_verified_from_a_later_view_docks_on_that_side():
+    # verified from the north after the west docking point did not confirm it: the docking
+    # point moves north (it used to stay west, where a TV against a wall is not in view)
+    from consistnav_bt.stack.harness import EuclideanNav
+
+    mem = _memory_with_candidate()
+    mem.set_dock(0, np.array([1.3, 0.0]))
+    nav = EuclideanNav(np.array([2.0, 1.2]), [], (-10.0, -10.0, 10.0, 10.0))
+    p = Pursuit(candidate=0)
+    text = "version: 1\nname: t\nroot: DockWhereVerified\n"
+    store = {"/memory/pcm": mem, "/exec/active": 0, "/exec/pursuit": p, "/obs/pose": [2.0, 1.2, -1.57],
+             "/map/nav": nav, "/exec/visited": [], "/exec/failed_regions": []}
+    _tick(text, dict(store))
+    assert list(mem.dock_of(0)) == [1.3, 0.0]              # view 0: the docking point confirmed it
+    p.next_view(10, (2.0, 1.2), math.pi / 2)
+    _tick(text, dict(store))
+    dock = mem.dock_of(0)
+    assert dock[1] > 0.4 and 0.5 - 1e-9 <= math.dist(dock, (2.0, 0.0)) <= 0.85 + 1e-9
+    assert math.isinf(p.d_best)                             # progress is measured afresh
+
+
 def test_stop_on_success_only_in_success():
     text = "version: 1\nname: t\nroot: StopOnSuccess\n"
     _tick(text, {"/plan/proposed_action": "FORWARD"})

@@ -127,6 +127,7 @@ root:
                         - VerifiedGate: {r_stop: $r_stop, tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm,
                                          dominance: $dominance}
                         - RecordVerified
+                        - DockWhereVerified    # confirmed from a later view: dock on that side
                         - transition: {to: FINAL_APPROACH, reason: verified}
                   - sequence:
                       name: refuted
