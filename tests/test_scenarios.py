@@ -479,3 +479,24 @@ def test_each_verification_view_starts_its_own_window(trees):
     assert changes
     assert any(windows[k - 1][3] + windows[k - 1][4] > 0 for k in changes)   # frames before ...
     assert all(windows[k][3:] == (0, 0) for k in changes)                   # ... none after
+
+
+def labelled_lookalike_on_the_way_script(seed):
+    # a true TV called "tv_monitor" from 2.15-2.6 m (two frames: SUSPECT), "picture" from
+    # 1.0-2.15 m (the band the agent crosses in SUSPECT) and "tv_monitor" again within 1.0 m;
+    # its ITM a target's throughout
+    return Script(target="tv_monitor", seed=seed, max_steps=250, frontiers=[(8.0, 0.0)], objects=[
+        ScriptedObject((4.0, 1.0), "tv_monitor", score=0.8, itm=0.3, near_category="picture",
+                       near_range=2.15, detect_range=2.6, min_range=1.0),
+        ScriptedObject((4.0, 1.0), "tv_monitor", score=0.8, itm=0.3, detect_range=1.0)])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_suspect_keeps_a_candidate_mislabelled_on_the_way_while_its_itm_is_for_it(trees, seed):
+    # SUSPECT used to give the candidate up as soon as the look-alike frames of one distance
+    # band tied its target frames (val's apartment-0116-e00: twice, then 446 steps of SEARCH);
+    # like the committed states, it now does so only with the ITM history against it too
+    r = Harness(labelled_lookalike_on_the_way_script(seed)).run(trees["full"])
+    p = path(r)
+    assert ("SUSPECT", "FAILOVER", "invalidated") not in p
+    assert r.stopped and r.final_state == "SUCCESS"

@@ -81,7 +81,8 @@ root:
             - selector:
                 name: suspect_edges
                 children:
-                  - sequence: [CandidateInvalidated, {transition: {to: FAILOVER, reason: invalidated}}]
+                  - sequence: [CandidateInvalidated, {ItmHistoryBelow: {tau_itm: $tau_itm}},
+                               {transition: {to: FAILOVER, reason: invalidated}}]
                   - sequence: [ActiveReconfirmed, {transition: {to: APPROACH, reason: reconfirmed}}]
                   - sequence: [{ActiveStableRank: {k_rank: $k_rank}}, {transition: {to: APPROACH, reason: stable_rank}}]
                   - sequence: [{StateTimeout: {steps: $suspect_budget}}, {transition: {to: FAILOVER, reason: suspect_timeout}}]
