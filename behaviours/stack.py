@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
+from consistnav_bt.algo.stability import keep_frontier
 from consistnav_bt.interfaces import Observation
 from consistnav_bt.leaves import Leaf, Param
 from consistnav_bt.task import ACTIONS, LEFT, RIGHT
@@ -112,6 +113,15 @@ class FrontierSubgoal(Leaf):
     READS = ("/map/frontiers", "/obs/pose", "/plan/subgoal", "/plan/subgoal_kind")
     WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
 
+    def choose(self, wps: np.ndarray, score: np.ndarray) -> int:
+        """The frontier to pursue (:func:`~consistnav_bt.algo.stability.keep_frontier`)."""
+        current = self.read_or("/plan/subgoal", None)
+        if self.read_or("/plan/subgoal_kind", "none") != "frontier":
+            current = None
+        pose = np.asarray(self.read("/obs/pose"), float)
+        return keep_frontier(wps, score, current, pose[:2], self.p.keep_radius,
+                             self.p.reach_radius, self.p.hysteresis)
+
     def update(self):
         frontiers = [f for f in self.read_or("/map/frontiers", []) or []
                      if np.isfinite(f.distance) and f.size >= self.p.min_size]
@@ -120,18 +130,9 @@ class FrontierSubgoal(Leaf):
             self.write("/plan/subgoal_kind", "none")
             self.feedback_message = "no reachable frontier"
             return S.FAILURE
-        pose = np.asarray(self.read("/obs/pose"), float)
         wps = np.array([f.waypoint for f in frontiers])
         score = np.array([f.value for f in frontiers]) - self.p.distance_weight * np.array([f.distance for f in frontiers])
-        best = int(np.argmax(score))
-        current = self.read_or("/plan/subgoal", None)
-        if current is not None and self.read_or("/plan/subgoal_kind", "none") == "frontier":
-            current = np.asarray(current, float)
-            near = np.linalg.norm(wps - current, axis=1)
-            k = int(np.argmin(near))
-            if near[k] <= self.p.keep_radius and np.linalg.norm(pose[:2] - current) > self.p.reach_radius \
-                    and score[best] <= score[k] + self.p.hysteresis:
-                best = k
+        best = self.choose(wps, score)
         self.write("/plan/subgoal", np.asarray(wps[best], float).copy())
         self.write("/plan/subgoal_kind", "frontier")
         self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"

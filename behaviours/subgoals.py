@@ -15,7 +15,7 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores,
+from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores, keep_frontier,
                                           keep_recovery_subgoal, turn_toward)
 from consistnav_bt.engine import blackboard
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
@@ -150,16 +150,12 @@ class SearchFrontierSubgoal(Leaf):
         score = frontier_scores([f.value for f in frontiers], [f.distance for f in frontiers], wps,
                                 self.read_or("/exec/failed_regions", None), self.p.distance_weight,
                                 self.p.lambda_r, self.p.reject_radius)
-        best = int(np.argmax(score))
         current = self.read_or("/plan/subgoal", None)
-        if current is not None and self.read_or("/plan/subgoal_kind", "none") == "frontier":
-            current = np.asarray(current, float)
-            near = np.linalg.norm(wps - current, axis=1)
-            k = int(np.argmin(near))
-            pose = np.asarray(self.read("/obs/pose"), float)
-            if near[k] <= self.p.keep_radius and np.linalg.norm(pose[:2] - current) > self.p.reach_radius \
-                    and score[best] <= score[k] + self.p.hysteresis:
-                best = k
+        if self.read_or("/plan/subgoal_kind", "none") != "frontier":
+            current = None
+        pose = np.asarray(self.read("/obs/pose"), float)
+        best = keep_frontier(wps, score, current, pose[:2], self.p.keep_radius, self.p.reach_radius,
+                             self.p.hysteresis)
         self.write("/plan/subgoal", wps[best].copy())
         self.write("/plan/subgoal_kind", "frontier")
         self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"

@@ -277,3 +277,17 @@ def test_verify_viewpoint_is_never_behind_a_wall():
     far = view_point(*args)
     assert far is not None and far[0][0] > 0.45 and nav.distance(far[0]) > 6.0   # the next room
     assert view_point(*args, max_path=3.0) is None       # no other side: the view is over
+
+
+def test_keep_frontier_holds_the_current_frontier_until_reached_or_beaten():
+    """keep_frontier: the current frontier is kept against a slightly better one, given up
+    once reached, once gone, or once beaten by more than the hysteresis."""
+    from consistnav_bt.algo.stability import keep_frontier
+
+    wps, score = np.array([[0.0, 0.0], [4.0, 0.0]]), np.array([0.50, 0.52])
+    far = np.array([2.0, 2.0])
+    assert keep_frontier(wps, score, None, far, 0.75, 0.5, 0.05) == 1
+    assert keep_frontier(wps, score, np.array([0.1, 0.0]), far, 0.75, 0.5, 0.05) == 0
+    assert keep_frontier(wps, score, np.array([0.1, 0.0]), np.array([0.2, 0.0]), 0.75, 0.5, 0.05) == 1  # reached
+    assert keep_frontier(wps, score, np.array([2.0, 0.0]), far, 0.75, 0.5, 0.05) == 1  # its frontier is gone
+    assert keep_frontier(wps, np.array([0.50, 0.60]), np.array([0.1, 0.0]), far, 0.75, 0.5, 0.05) == 1  # beaten

@@ -141,6 +141,37 @@ def frontier_scores(values, distances, waypoints, failed, distance_weight: float
     return score - lambda_r * in_regions(waypoints, failed, reject_radius)
 
 
+def keep_frontier(waypoints, score, current, pose_xy, keep_radius: float, reach_radius: float,
+                  hysteresis: float) -> int:
+    """The index of the frontier to pursue: the best-scored one, unless the current one holds.
+
+    The current frontier subgoal ``current`` (None: there is none) is kept while a frontier
+    still lies within ``keep_radius`` of it, the agent at ``pose_xy`` is farther than
+    ``reach_radius`` from it, and the best frontier beats it by no more than ``hysteresis``:
+    without it the agent dithers between two frontiers of nearly equal score, a step
+    towards each in turn. Shared by the stack's ``FrontierSubgoal`` and SEARCH's
+    ``SearchFrontierSubgoal``.
+
+    >>> import numpy as np
+    >>> wps, score = np.array([[0.0, 0.0], [4.0, 0.0]]), np.array([0.50, 0.52])
+    >>> keep_frontier(wps, score, None, np.array([2.0, 2.0]), 0.75, 0.5, 0.05)
+    1
+    >>> keep_frontier(wps, score, np.array([0.1, 0.0]), np.array([2.0, 2.0]), 0.75, 0.5, 0.05)
+    0
+    """
+    score = np.asarray(score, dtype=np.float64)
+    best = int(np.argmax(score))
+    if current is None:
+        return best
+    current = np.asarray(current, dtype=np.float64)
+    near = np.linalg.norm(np.asarray(waypoints, dtype=np.float64) - current, axis=1)
+    k = int(np.argmin(near))
+    if near[k] <= keep_radius and np.linalg.norm(np.asarray(pose_xy, dtype=np.float64) - current) > reach_radius \
+            and score[best] <= score[k] + hysteresis:
+        return k
+    return best
+
+
 # -- verification viewpoints ------------------------------------------------------------
 
 def bearing_from(center, xy) -> float:
