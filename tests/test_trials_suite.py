@@ -209,7 +209,8 @@ def test_test_and_large_are_sealed_sized_and_on_seeds_no_other_suite_uses():
     names = sorted(seeds)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            if {a, b} == {"val", "val_independent"}:   # the same episodes under the old noise
+            # val's episodes under the old noise and under the learned detector: the same seeds
+            if {a, b} <= {"val", "val_independent", "val_learned"}:
                 assert seeds[a] == seeds[b]
                 continue
             assert not seeds[a] & seeds[b], f"suites {a} and {b} share seeds {sorted(seeds[a] & seeds[b])}"
