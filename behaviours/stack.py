@@ -113,15 +113,6 @@ class FrontierSubgoal(Leaf):
     READS = ("/map/frontiers", "/obs/pose", "/plan/subgoal", "/plan/subgoal_kind")
     WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
 
-    def choose(self, wps: np.ndarray, score: np.ndarray) -> int:
-        """The frontier to pursue (:func:`~consistnav_bt.algo.stability.keep_frontier`)."""
-        current = self.read_or("/plan/subgoal", None)
-        if self.read_or("/plan/subgoal_kind", "none") != "frontier":
-            current = None
-        pose = np.asarray(self.read("/obs/pose"), float)
-        return keep_frontier(wps, score, current, pose[:2], self.p.keep_radius,
-                             self.p.reach_radius, self.p.hysteresis)
-
     def update(self):
         frontiers = [f for f in self.read_or("/map/frontiers", []) or []
                      if np.isfinite(f.distance) and f.size >= self.p.min_size]
@@ -132,7 +123,12 @@ class FrontierSubgoal(Leaf):
             return S.FAILURE
         wps = np.array([f.waypoint for f in frontiers])
         score = np.array([f.value for f in frontiers]) - self.p.distance_weight * np.array([f.distance for f in frontiers])
-        best = self.choose(wps, score)
+        current = self.read_or("/plan/subgoal", None)
+        if self.read_or("/plan/subgoal_kind", "none") != "frontier":
+            current = None
+        pose = np.asarray(self.read("/obs/pose"), float)
+        best = keep_frontier(wps, score, current, pose[:2], self.p.keep_radius, self.p.reach_radius,
+                             self.p.hysteresis)
         self.write("/plan/subgoal", np.asarray(wps[best], float).copy())
         self.write("/plan/subgoal_kind", "frontier")
         self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"
