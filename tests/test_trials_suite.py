@@ -200,7 +200,7 @@ def _generator_seeds() -> dict[str, set[int]]:
 def test_test_and_large_are_sealed_sized_and_on_seeds_no_other_suite_uses():
     test, large = load_suite("test"), load_suite("large")
     assert test.episode_count >= 300 and large.episode_count >= 100
-    for s in (test, large):
+    for s in (test, large, load_suite("test_learned")):
         head = s.path.read_text().split("\nversion:")[0]   # the comment at the top
         assert "SEALED" in head and "ONCE" in head and "ONE commit" in head, s.path
         assert f"ablate --suite {s.name}" in head and "--resume" in head and "never" in head.lower()
@@ -209,8 +209,8 @@ def test_test_and_large_are_sealed_sized_and_on_seeds_no_other_suite_uses():
     names = sorted(seeds)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            # val's episodes under the old noise and under the learned detector: the same seeds
-            if {a, b} <= {"val", "val_independent", "val_learned"}:
+            # val's and test's episodes under the old noise or the learned detector: the same seeds
+            if {a, b} <= {"val", "val_independent", "val_learned"} or {a, b} == {"test", "test_learned"}:
                 assert seeds[a] == seeds[b]
                 continue
             assert not seeds[a] & seeds[b], f"suites {a} and {b} share seeds {sorted(seeds[a] & seeds[b])}"
