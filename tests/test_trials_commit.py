@@ -111,3 +111,63 @@ def test_a_run_stamps_its_commit_and_each_resume_its_own(tmp_path):
     run = json.loads(run_file.read_text())
     assert run["commit"] == "e" * 40 and run["resumes"][-1]["commit"] == here
     assert commit.run_commits(run) == ["e" * 40, here]
+
+
+# -- the same code across docs-only commits ------------------------------------------------------
+
+def test_a_docs_only_commit_keeps_the_code_version_a_code_commit_changes_it(checkout):
+    before = commit.code_version(checkout)
+    assert before and len(before) == 16
+    (checkout / "docs" / "x.md").write_text("# reworded\n")
+    git(checkout, "commit", "-qam", "docs only")
+    assert commit.code_version(checkout) == before                     # HEAD moved, code did not
+    (checkout / "consistnav_bt" / "a.py").write_text("A = 3\n")
+    assert commit.code_version(checkout) is None                       # dirty: no version
+    git(checkout, "commit", "-qam", "code")
+    assert commit.code_version(checkout) not in (None, before)
+
+
+def test_a_resume_after_a_docs_only_commit_is_the_same_code():
+    a, b, c = "a" * 40, "b" * 40, "c" * 40
+    run = {"commit": a, "code": "1" * 16,
+           "resumes": [{"commit": b, "code": "1" * 16}, {"commit": c, "code": "2" * 16}]}
+    assert commit.run_commits(run) == [a, c]                           # b held a's code
+    assert commit.same_code({"commit": a, "code": None}, {"commit": a, "code": "1" * 16})
+    assert not commit.same_code({"commit": a, "code": None}, {"commit": b, "code": None})
+
+
+def test_runs_at_two_commits_with_one_code_version_share_a_table():
+    a, b = "a" * 40, "b" * 40
+    runs = [("runs/a", {"commit": a, "code": "1" * 16}), ("runs/b", {"commit": b, "code": "1" * 16})]
+    assert commit.check_one_commit(runs, "FIX") == a
+    with pytest.raises(InputError, match="were made at different commits"):
+        commit.check_one_commit(runs + [("runs/c", {"commit": "c" * 40, "code": "2" * 16})], "FIX")
+    with pytest.raises(InputError, match="were made at different commits"):   # no versions: by commit
+        commit.check_one_commit([("runs/a", {"commit": a}), ("runs/b", {"commit": b})], "FIX")
+
+
+def test_ablate_resumes_after_a_docs_only_commit_and_refuses_after_a_code_commit(tmp_path):
+    from consistnav_bt.trials.ablate import check_commits, ablation_variants
+
+    variants = ablation_variants()[:1]
+    sub = tmp_path / variants[0].key
+    sub.mkdir()
+    (sub / "run.json").write_text(json.dumps({"tree": "t", "suite": "s", "commit": "a" * 40,
+                                              "code": "1" * 16}))
+    check_commits(tmp_path, variants, "b" * 40, "1" * 16)                # docs-only in between
+    with pytest.raises(InputError) as info:
+        check_commits(tmp_path, variants, "b" * 40, "2" * 16)
+    assert info.value.code == "mixed-commits" and "aaaaaaaaaaaa" in str(info.value)
+
+
+def test_a_run_records_the_code_version_and_each_resume_its_own(tmp_path):
+    (tmp_path / "s.yaml").write_text(SUITE)
+    tree = tmp_path / "t.yaml"
+    tree.write_text("version: 1\nname: t\nroot: Running\n")
+    kw = dict(episode_fn=synthetic_episode, sampler=synthetic_sampler, progress=False)
+    run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", episodes=1, **kw)
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["code"] == commit.code_version()
+    run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", resume=True, **kw)
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["code"] == commit.code_version() and run["resumes"][-1]["code"] == run["code"]

@@ -82,16 +82,20 @@ def tree_file(variant: Variant) -> Path:
     return p
 
 
-def check_commits(out: Path, variants: Sequence[Variant], commit: str) -> None:
-    """Every run already in ``out`` must have been made at ``commit`` (this checkout's):
-    else ``error[mixed-commits]`` at that run's ``run.json``, before anything runs."""
+def check_commits(out: Path, variants: Sequence[Variant], commit: str,
+                  code: str | None = None) -> None:
+    """Every run already in ``out`` must have been made at ``commit`` (this checkout's), or
+    at a commit with the same ``code`` (:func:`~consistnav_bt.trials.commit.same_code`: a
+    docs-only commit in between is fine): else ``error[mixed-commits]`` at that run's
+    ``run.json``, before anything runs."""
     for v in variants:
         run_file = out / v.key / RUN_FILE
         if not run_file.is_file():
             continue
-        made = commits.run_commits(read_run_file(run_file))
-        if made != [commit]:
-            odd = next(c for c in made if c != commit)
+        made = commits.run_stamps(read_run_file(run_file))
+        here = {"commit": commit, "code": code}
+        if not all(commits.same_code(s, here) for s in made):
+            odd = next(s["commit"] for s in made if not commits.same_code(s, here))
             raise InputError(
                 f"{out / v.key} was made at commit {commits.short(odd)}, this checkout is at "
                 f"{commits.short(commit)}; an ablation table needs every run at one commit: "
@@ -123,7 +127,7 @@ def run_ablation(suite: Any, out: str | Path, *, variants: Sequence[Variant] | N
                          f"continue that ablation, or another --out", str(out), code="out-exists")
     check_output_dir(out, "--out")
     with FolderLock(out):
-        check_commits(out, variants, commits.code_commit())
+        check_commits(out, variants, commits.code_commit(), commits.code_version())
         runs = {}
         for variant, tree in trees:
             sub = out / variant.key

@@ -331,7 +331,12 @@ ABLATION_FIX = ("an ablation table needs every run at one commit: git checkout {
 def commit_line(runs: list[Run], mixed: bool) -> str:
     """The report's commit sentence: the one commit, or each run's when ``mixed``."""
     if not mixed:
-        return f"Every run made at commit `{commits.commit_of(runs[0].run)}`."
+        made = list(dict.fromkeys(commits.commit_of(r.run) for r in runs))
+        if len(made) > 1:  # commits that differ outside the code (same_code)
+            return (f"Every run made with the same code: commits "
+                    + ", ".join(f"`{c}`" for c in made)
+                    + " differ only outside it (docs, tests).")
+        return f"Every run made at commit `{made[0]}`."
     stamps = sorted({commits.commit_of(r.run) for r in runs})
     if len(stamps) == 1:
         return f"Every run made at commit `{stamps[0]}`."

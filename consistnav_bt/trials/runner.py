@@ -48,7 +48,7 @@ from consistnav_bt.trials import identity as ident
 from consistnav_bt.trials import plan as planning
 from consistnav_bt.trials.backends import BACKENDS, DEFAULT_EPISODE_TIMEOUT, run_backend
 from consistnav_bt.trials.causes import CauseParams
-from consistnav_bt.trials.commit import code_commit
+from consistnav_bt.trials.commit import code_commit, code_version
 from consistnav_bt.trials.episode import default_episode_fn
 from consistnav_bt.trials.metrics import summarize
 from consistnav_bt.trials.progress import TrialProgress
@@ -156,6 +156,7 @@ def run_trial(tree_path: str | Path, suite: Suite | str | Path, out_dir: str | P
     # provenance, not identity: kept out of the run hash (a docs-only commit changes no
     # episode), stamped into run.json so tables can refuse runs of different commits
     run_id["commit"] = code_commit()
+    run_id["code"] = code_version()   # same code across docs-only commits (trials/commit.py)
     # plan before the folder is opened: a suite whose scenes cannot be built or sampled
     # (an unmet min_start_distance, say) fails here and leaves no run.json behind
     tasks = planning.plan_trial(suite, seed, limit=episodes, sampler=sampler)

@@ -205,10 +205,11 @@ class ResultStore:
             history.append({"at": _now(), "pid": os.getpid(), "forced": bool(changed),
                             "records_before": len(records), "changes": changed,
                             "previous_run_hash": previous.get("run_hash"),
-                            "commit": identity.get("commit")})
+                            "commit": identity.get("commit"), "code": identity.get("code")})
             # the commit stays the one the run started at; each resume records its own
             write_json_atomic(run_file, {**(identity if changed else previous),
                                          "commit": previous.get("commit") or "unknown",
+                                         "code": previous.get("code"),
                                          "started": previous.get("started"),
                                          "resumes": history})
         else:
