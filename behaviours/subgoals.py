@@ -269,7 +269,9 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     within 5 cm of the agent (no bearing to face) it changes nothing; and it never makes more
     than ``MAX_FACE_TURNS`` (6, a half turn) face turns in a row the same way: a candidate not
     faced after a half turn has no usable bearing, and the planner's action goes through
-    (then AntiSpin bounds it as any turn). Always SUCCESS.
+    (then AntiSpin bounds it as any turn). The count starts afresh at every hold: a step not
+    held (driving to the next viewpoint) resets it, so the turns made at one viewpoint do not
+    shorten the next one's. Always SUCCESS.
 
     Usage in YAML::
 
@@ -299,9 +301,11 @@ class FaceCandidateAtDock(ExecutiveLeaf):
         verifying = state == states.VERIFY
         d = pursuit.d_view if verifying else pursuit.d_now
         if mem is None or not 0 <= i < len(mem) or pursuit.candidate != i or not d <= self.p.r_hold:
+            self._face_run, self._face_dir = 0, None   # not holding: the next hold starts afresh
             return OK
         pose = self.read("/obs/pose")
         if math.hypot(mem.mu[i][0] - pose[0], mem.mu[i][1] - pose[1]) < 0.05:
+            self._face_run, self._face_dir = 0, None
             return OK   # a centre under the agent has no bearing: nothing to face
         action = turn_toward(pose, mem.mu[i])
         run = self._face_run + 1 if action == self._face_dir else 1

@@ -378,3 +378,36 @@ def test_itm_history_below(iota, status):
     assert ct.root.status == status
     ct = _tick("version: 1\nname: t\nroot: ItmHistoryBelow\n", {"/memory/pcm": mem, "/exec/active": -1})
     assert ct.root.status == Status.SUCCESS                # no candidate: nothing speaks for one
+
+
+def test_face_candidate_counts_its_turns_afresh_at_every_viewpoint():
+    # five LEFT face turns at one viewpoint, a step driving to the next (not holding), then
+    # at the next viewpoint the candidate is to the left again: a whole half turn (6) of face
+    # turns is allowed there. The count used to carry over the drive, so after one more turn
+    # the planner's action went through and the agent drove off the viewpoint
+    from behaviours.subgoals import MAX_FACE_TURNS
+
+    mem = _memory_with_candidate()                          # candidate 0 at (2, 0)
+    p = Pursuit(candidate=0, d_view=0.1)
+    text = "version: 1\nname: t\nroot: {FaceCandidateAtDock: {r_hold: 0.28}}\n"
+    store = {"/memory/pcm": mem, "/exec/active": 0, "/exec/pursuit": p, "/exec/state": "VERIFY",
+             "/obs/pose": [0.0, 0.0, -math.pi / 2], "/plan/proposed_action": "FORWARD"}
+    ct = _tick(text, store)                                 # facing south: mu is to the left
+    bb = blackboard.storage()
+    turns = [bb["/plan/proposed_action"]]
+    for _ in range(4):
+        bb["/plan/proposed_action"] = "FORWARD"
+        ct.tree.tick()
+        turns.append(bb["/plan/proposed_action"])
+    assert turns == ["LEFT"] * 5
+    p.d_view = 1.0                                          # driving to the next viewpoint
+    bb["/plan/proposed_action"] = "FORWARD"
+    ct.tree.tick()
+    assert bb["/plan/proposed_action"] == "FORWARD"         # not holding: the planner drives
+    p.d_view = 0.1                                          # there: mu to the left again
+    turns = []
+    for _ in range(MAX_FACE_TURNS):
+        bb["/plan/proposed_action"] = "FORWARD"
+        ct.tree.tick()
+        turns.append(bb["/plan/proposed_action"])
+    assert turns == ["LEFT"] * MAX_FACE_TURNS
