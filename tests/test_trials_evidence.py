@@ -86,6 +86,37 @@ def test_pursuit_through_the_candidate_memory():
     assert candidate_stats(None, OBJECTS, [1], -1)["count"] == 0
 
 
+def test_a_true_target_given_up_is_kept_with_its_evidence():
+    # VERIFY on the true sofa (candidate 0), then FAILOVER: one rejection with the memory's
+    # counts; a look-alike given up (candidate 1) and a SEARCH -> FAILOVER are not recorded
+    from consistnav_bt.algo.memory import CandidateMemory
+
+    mem = CandidateMemory()
+    for t in range(3):
+        mem.update(np.array([[5.0, 2.0], [1.0, 1.0]]), np.array([True, False]),
+                   np.array([0.8, 0.7]), np.array([0.3, 0.2]), t)
+    tracker = EvidenceTracker(OBJECTS, "sofa", [1])
+
+    def tick(step, state, active, reason=None):
+        s = store(step, kind="none", state=state)
+        s.update({"/exec/active": active, "/memory/pcm": mem,
+                  "/exec/transitions": [{"reason": reason}] if reason else []})
+        tracker.on_tick(step, s)
+
+    tick(0, "VERIFY", 0)
+    tick(1, "FAILOVER", 0, reason="verify_timeout")         # the true sofa given up
+    tick(2, "APPROACH", 1)
+    tick(3, "FAILOVER", 1, reason="refuted")                # a look-alike: not recorded
+    tick(4, "SEARCH", -1)
+    ev = tracker.finish(np.array([0.0, 0.0]), frontiers_remaining=1)
+    row = mem.row(0)
+    assert ev["true_rejections"] == [{
+        "step": 1, "from": "VERIFY", "reason": "verify_timeout", "m_plus": row["m_plus"],
+        "m_minus": row["m_minus"], "c_hat": round(row["c_hat"], 4),
+        "iota_bar": round(row["iota_bar"], 4)}]
+    assert row["m_plus"] == 3 and row["m_minus"] == 0
+
+
 def test_progress_counts_resumed_and_new_episodes():
     done = [{"success": True, "error": None}, {"success": None, "error": {"message": "x"}}]
     bar = TrialProgress(5, done, enabled=False)

@@ -99,6 +99,8 @@ class EvidenceTracker:
         self.abandoned_true = False
         self.state_steps: Counter = Counter()
         self.pursued: list[int | None] = []  # instance pursued at each step (-1: nothing known)
+        self.true_rejections: list[dict] = []
+        self._last: tuple[str | None, int] = (None, -1)   # the previous tick's state, active
 
     # -- per tick ------------------------------------------------------------------------
     def target_visible(self, seg: np.ndarray | None) -> bool:
@@ -153,8 +155,30 @@ class EvidenceTracker:
                 self.committed_false_steps += 1
             if self.committed_true_steps:
                 self.abandoned_true = True
+        state = store.get("/exec/state")
+        self._note_rejection(step, state, store)
         self.pursued.append(pursued)
-        self.state_steps[str(store.get("/exec/state"))] += 1
+        self.state_steps[str(state)] += 1
+        active = store.get("/exec/active")
+        self._last = (state, -1 if active is None else int(active))
+
+    def _note_rejection(self, step: int, state: str | None, store: dict) -> None:
+        """A committed state left for FAILOVER this tick while the step before pursued a
+        true target: the executive gave up the target. Keeps the transition's reason and the
+        candidate's evidence as the memory holds it now (``true_rejections``)."""
+        before, active = self._last
+        if not (before in Q_COMMIT and state == "FAILOVER" and self.pursued
+                and self.pursued[-1] in self._target_set):
+            return
+        transitions = store.get("/exec/transitions") or []
+        entry: dict[str, Any] = {"step": int(step), "from": before,
+                                 "reason": transitions[-1].get("reason") if transitions else None}
+        pcm = store.get("/memory/pcm")
+        if pcm is not None and 0 <= active < len(pcm):
+            row = pcm.row(active)
+            entry.update({k: round(float(row[k]), 4) if isinstance(row[k], float) else row[k]
+                          for k in ("m_plus", "m_minus", "c_hat", "iota_bar")})
+        self.true_rejections.append(entry)
 
     # -- at the end ----------------------------------------------------------------------
     def stop_nearest(self, final_xy: np.ndarray) -> dict | None:
@@ -177,6 +201,7 @@ class EvidenceTracker:
             "committed_true_steps": self.committed_true_steps,
             "committed_false_steps": self.committed_false_steps,
             "abandoned_true": self.abandoned_true,
+            "true_rejections": list(self.true_rejections),
             "stop_nearest": self.stop_nearest(final_xy),
             "frontiers_remaining": frontiers_remaining,
         }

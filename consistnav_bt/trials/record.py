@@ -41,6 +41,11 @@ timings              seconds: ``total``, ``setup`` (compile, world, stack), ``ti
   how many steps; ``committed_false_steps``: the same on anything else;
 - ``abandoned_true``: after pursuing a true instance, the executive pursued something else
   or went back to search;
+- ``true_rejections``: each time a committed state went to FAILOVER while the step before
+  pursued a true instance, ``{step, from, reason, m_plus, m_minus, c_hat, iota_bar}``: the
+  transition's reason and the candidate's evidence then (why the executive gave up a true
+  target: its counts against it, its ITM history below tau_itm, ...); empty without the
+  memory, or when it never gave one up;
 - ``stop_nearest``: at the final position, the nearest object within the tracker's radius,
   ``{instance_id, category, distance, is_target}``, or null;
 - ``frontiers_remaining``: frontiers left when the episode ended (null if unknown).
@@ -88,7 +93,7 @@ RECORD_FIELDS: tuple[str, ...] = (
 EVIDENCE_FIELDS: tuple[str, ...] = (
     "target_visible_frames", "target_detected_frames", "false_detection_frames",
     "committed_true", "committed_true_steps", "committed_false_steps", "abandoned_true",
-    "stop_nearest", "frontiers_remaining",
+    "true_rejections", "stop_nearest", "frontiers_remaining",
 )
 
 

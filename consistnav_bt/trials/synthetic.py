@@ -135,6 +135,7 @@ def synthetic_episode(task: Any, context: Any) -> dict:
         "committed_true_steps": int(rng.integers(1, 60)) if committed_true else 0,
         "committed_false_steps": int(rng.integers(0, 40)),
         "abandoned_true": committed_true and not success,
+        "true_rejections": [],
         "stop_nearest": near,
         "frontiers_remaining": int(rng.integers(0, 4)),
     }
@@ -209,7 +210,7 @@ def harness_episode(task: Any, context: Any) -> dict:
         "evidence": {"target_visible_frames": steps, "target_detected_frames": steps,
                      "false_detection_frames": 0, "committed_true": True,
                      "committed_true_steps": steps, "committed_false_steps": 0,
-                     "abandoned_true": not success, "stop_nearest": None,
+                     "abandoned_true": not success, "true_rejections": [], "stop_nearest": None,
                      "frontiers_remaining": 1},
         "state_steps": {}, "transitions": result.transitions,
         "timings": {"setup": setup, "tick": result.tick_seconds, "world": result.world_seconds},
