@@ -8,7 +8,7 @@ import pytest
 
 from consistnav_bt.interfaces import Detection
 from consistnav_bt.trials.evidence import (EvidenceTracker, candidate_stats, footprint_distance,
-                                           nearest_object)
+                                           instance_under, nearest_object)
 from consistnav_bt.trials.progress import TrialProgress, running_sr
 
 
@@ -84,6 +84,27 @@ def test_pursuit_through_the_candidate_memory():
     assert stats == {"count": 2, "true_target": 1, "false": 1, "failed": 1,
                      "max_confidence": 0.9, "active": 0}
     assert candidate_stats(None, OBJECTS, [1], -1)["count"] == 0
+
+
+def test_a_detection_without_an_instance_is_judged_by_the_segmentation_under_its_mask():
+    # the learned detector sets instance_id -1 on every detection: the tracker used to count
+    # all of them as false detections (0 target frames under learned perception)
+    seg = np.full((24, 32), -1, dtype=np.int32)
+    seg[4:10, 4:12] = 1                                          # the sofa
+    seg[12:20, 20:30] = 2                                        # the armchair
+    on_sofa = Detection(category="sofa", score=0.8, box=(4, 4, 12, 10), instance_id=-1)
+    masked = Detection(category="sofa", score=0.8, box=(2, 2, 12, 10), instance_id=-1,
+                       mask=np.pad(np.ones((6, 8), bool), ((2, 0), (2, 0))))   # box-local
+    half_off = Detection(category="sofa", score=0.8, box=(0, 0, 12, 10), instance_id=-1)
+    on_wall = Detection(category="sofa", score=0.8, box=(0, 20, 4, 24), instance_id=-1)
+    assert instance_under(on_sofa, seg) == 1 and instance_under(masked, seg) == 1
+    assert instance_under(half_off, seg) == -1                   # 48 of 120 pixels: too few
+    assert instance_under(on_wall, seg) == -1
+    assert instance_under(det("sofa", 2), seg) == 2              # the detector's own id first
+    t = EvidenceTracker(OBJECTS, "sofa", [1])
+    t.on_tick(0, {**store(0), "/obs/seg": seg, "/perception/detections": [on_sofa]})
+    t.on_tick(1, {**store(1), "/obs/seg": seg, "/perception/detections": [on_wall]})
+    assert t.detected_frames == 1 and t.false_frames == 1
 
 
 def test_a_true_target_given_up_is_kept_with_its_evidence():

@@ -6,7 +6,10 @@ The :class:`EvidenceTracker` is an ``on_tick(step, store)`` hook of
 - ``/obs/seg`` (ground-truth segmentation): was a true target instance visible, i.e. did it
   cover at least ``visible_min_pixels`` pixels?
 - ``/perception/detections``: did a target-category detection land on a true instance
-  (``Detection.instance_id`` is kept for evaluation) or on something else?
+  (``Detection.instance_id`` is kept for evaluation) or on something else? A detector that
+  cannot know the instance (the learned one: ``instance_id`` -1 on every detection) is
+  judged by the segmentation under its mask (:func:`instance_under`): the instance covering
+  at least half of the mask's pixels, if any;
 - what the executive pursued: in a committed state (Q_commit) with an active candidate
   ``/exec/active``, that candidate's position mu in ``/memory/pcm``; otherwise the
   ``/plan/subgoal`` while ``/plan/subgoal_kind`` is one of :data:`PURSUIT_KINDS` (approach,
@@ -52,6 +55,32 @@ def footprint_distance(obj: Any, xy: np.ndarray) -> float:
     eu = max(abs(u) - depth / 2.0, 0.0)
     ev = max(abs(v) - width / 2.0, 0.0)
     return math.hypot(eu, ev)
+
+
+def instance_under(det: Any, seg: np.ndarray | None, min_share: float = 0.5) -> int:
+    """The true instance behind a detection: its ``instance_id`` when the detector set one,
+    else the segmentation id covering at least ``min_share`` of the detection's mask (box-local
+    or full-frame; the whole box without one); -1 when none does (a false positive)."""
+    iid = int(getattr(det, "instance_id", -1))
+    if iid >= 0 or seg is None:
+        return iid
+    x0, y0, x1, y1 = (int(v) for v in det.box)
+    region = seg[max(y0, 0):max(y1, 0), max(x0, 0):max(x1, 0)]
+    mask = getattr(det, "mask", None)
+    if mask is not None:
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape == seg.shape:
+            mask = mask[max(y0, 0):max(y1, 0), max(x0, 0):max(x1, 0)]
+        if mask.shape != region.shape:
+            return -1
+        region = region[mask]
+    ids = np.asarray(region, dtype=np.int64).ravel()
+    if ids.size == 0:
+        return -1
+    counts = np.bincount(np.clip(ids, -1, None) + 1)
+    counts[0] = 0                                    # -1: no object there
+    best = int(np.argmax(counts))
+    return best - 1 if counts[best] >= min_share * ids.size else -1
 
 
 def nearest_object(objects: Iterable[Any], xy: np.ndarray, radius: float) -> tuple[Any, float] | None:
@@ -138,10 +167,11 @@ class EvidenceTracker:
         if self.target_visible(store.get("/obs/seg")):
             self.visible_frames += 1
         true_hit = false_hit = False
+        seg = store.get("/obs/seg")
         for det in store.get("/perception/detections") or ():
             if getattr(det, "category", None) != self.target:
                 continue
-            if int(getattr(det, "instance_id", -1)) in self._target_set:
+            if instance_under(det, seg) in self._target_set:
                 true_hit = True
             else:
                 false_hit = True

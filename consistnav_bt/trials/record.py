@@ -34,7 +34,8 @@ timings              seconds: ``total``, ``setup`` (compile, world, stack), ``ti
 
 - ``target_visible_frames``: frames in which a true target instance covered at least the
   tracker's pixel threshold of the segmentation image (ground truth visibility);
-- ``target_detected_frames``: frames with a target-category detection on a true instance;
+- ``target_detected_frames``: frames with a target-category detection on a true instance
+  (its ``instance_id``, or the segmentation under its mask when the detector sets none);
 - ``false_detection_frames``: frames with a target-category detection on anything else;
 - ``committed_true`` / ``committed_true_steps``: the executive pursued a true target
   instance (active candidate, or an approach/verify/dock subgoal, on it) at some step / for
