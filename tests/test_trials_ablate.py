@@ -72,9 +72,10 @@ def test_ablate_runs_the_peers_at_one_commit_and_stamps_it(home, tmp_path):
     assert ("non_executive", "mypeer") in pairs and ("mypeer", "consistnav") in pairs
     assert all(len(p["sr_ci"]) == 2 and len(p["spl_ci"]) == 2 for p in data["paired"])
 
-    # a run in the folder made at another commit: refused before anything runs
+    # a run in the folder made at another commit (other code): refused before anything runs
     run_file = out / "pcm" / "run.json"
-    run_file.write_text(json.dumps({**json.loads(run_file.read_text()), "commit": "f" * 40}))
+    run_file.write_text(json.dumps({**json.loads(run_file.read_text()), "commit": "f" * 40,
+                                    "code": "f" * 16}))
     before = {k: (out / k / "episodes.jsonl").read_bytes() for k in keys}
     (out / "non_executive" / "episodes.jsonl").write_bytes(b"")    # would be re-run if it ran
     with pytest.raises(InputError) as info:

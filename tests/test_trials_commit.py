@@ -104,9 +104,10 @@ def test_a_run_stamps_its_commit_and_each_resume_its_own(tmp_path):
     here = commit.code_commit()
     run_file = tmp_path / "out" / "run.json"
     assert json.loads(run_file.read_text())["commit"] == here
-    # as if the run had started at another commit: the start stays, the resume adds its own
+    # as if the run had started at another commit with other code: the start stays, the
+    # resume adds its own
     run = json.loads(run_file.read_text())
-    run_file.write_text(json.dumps({**run, "commit": "e" * 40}))
+    run_file.write_text(json.dumps({**run, "commit": "e" * 40, "code": "e" * 16}))
     run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", resume=True, **kw)
     run = json.loads(run_file.read_text())
     assert run["commit"] == "e" * 40 and run["resumes"][-1]["commit"] == here

@@ -123,9 +123,10 @@ def test_diff_cells_are_signed_points_with_the_interval():
 def _restamp(run_dir, commit, resumed_at=None):
     path = run_dir / "run.json"
     run = json.loads(path.read_text())
-    run["commit"] = commit
+    run["commit"] = commit          # another commit with other code (a code version of its own)
+    run["code"] = None if commit.endswith("+dirty") else commit[:16]
     if resumed_at:
-        run["resumes"] = [{"at": "x", "commit": resumed_at}]
+        run["resumes"] = [{"at": "x", "commit": resumed_at, "code": resumed_at[:16]}]
     path.write_text(json.dumps(run))
 
 
@@ -164,6 +165,17 @@ def test_a_run_resumed_at_another_commit_is_mixed_too(ablation_runs, tmp_path):
     with pytest.raises(InputError, match=r"error\[mixed-commits\].*ablation table needs every "
                                          r"run at one commit"):
         report.write_ablation(runs, "synth", tmp_path / "abl")
+
+
+def test_runs_either_side_of_a_docs_only_commit_share_a_report(ablation_runs, tmp_path):
+    a, b = ablation_runs["non_executive"].path, ablation_runs["consistnav"].path
+    for run_dir, commit in ((a, "a" * 40), (b, "b" * 40)):
+        path = run_dir / "run.json"
+        run = json.loads(path.read_text())
+        path.write_text(json.dumps({**run, "commit": commit, "code": "1" * 16}))   # same code
+    md = report.write_report([a, b], tmp_path / "rep")["markdown"]
+    assert (f"Every run made with the same code: commits `{'a' * 40}`, `{'b' * 40}` differ only "
+            f"outside it (docs, tests).") in md
 
 
 def make_trace(out_dir, episode_id="ep-e00", steps=30):
