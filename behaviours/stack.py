@@ -20,9 +20,8 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
-from consistnav_bt.algo.stability import keep_frontier
 from consistnav_bt.interfaces import Observation
-from consistnav_bt.leaves import Leaf, Param
+from consistnav_bt.leaves import FrontierLeaf, Leaf, Param
 from consistnav_bt.task import ACTIONS, LEFT, RIGHT
 
 _OBS = ("/obs/rgb", "/obs/depth", "/obs/seg", "/obs/pose", "/obs/step", "/obs/collided")
@@ -86,7 +85,7 @@ class UpdateMaps(Leaf):
         return S.SUCCESS
 
 
-class FrontierSubgoal(Leaf):
+class FrontierSubgoal(FrontierLeaf):
     """Choose the frontier to explore: ``/plan/subgoal`` = its waypoint, kind ``frontier``.
 
     Score of a reachable frontier (eq. in docs/stack.md): ``value - distance_weight *
@@ -104,35 +103,17 @@ class FrontierSubgoal(Leaf):
     """
 
     PARAMS = {
-        "distance_weight": Param(float, 0.03, "score penalty per metre of planner distance", range=(0.0, None)),
-        "hysteresis": Param(float, 0.05, "score margin a new frontier needs to replace the current one", range=(0.0, None)),
-        "reach_radius": Param(float, 0.5, "metres: the current frontier subgoal counts as reached", range=(0.0, None)),
-        "keep_radius": Param(float, 0.75, "metres: a frontier this close to the current subgoal is the same frontier", range=(0.0, None)),
+        **FrontierLeaf.PARAMS,
         "min_size": Param(int, 0, "ignore frontiers with fewer boundary cells (on top of the stack's own minimum)", range=(0, None)),
     }
-    READS = ("/map/frontiers", "/obs/pose", "/plan/subgoal", "/plan/subgoal_kind")
-    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
 
     def update(self):
         frontiers = [f for f in self.read_or("/map/frontiers", []) or []
                      if np.isfinite(f.distance) and f.size >= self.p.min_size]
         if not frontiers:
-            self.write("/plan/subgoal", None)
-            self.write("/plan/subgoal_kind", "none")
-            self.feedback_message = "no reachable frontier"
-            return S.FAILURE
-        wps = np.array([f.waypoint for f in frontiers])
+            return self.no_frontier()
         score = np.array([f.value for f in frontiers]) - self.p.distance_weight * np.array([f.distance for f in frontiers])
-        current = self.read_or("/plan/subgoal", None)
-        if self.read_or("/plan/subgoal_kind", "none") != "frontier":
-            current = None
-        pose = np.asarray(self.read("/obs/pose"), float)
-        best = keep_frontier(wps, score, current, pose[:2], self.p.keep_radius, self.p.reach_radius,
-                             self.p.hysteresis)
-        self.write("/plan/subgoal", np.asarray(wps[best], float).copy())
-        self.write("/plan/subgoal_kind", "frontier")
-        self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"
-        return S.SUCCESS
+        return self.follow_frontier([f.waypoint for f in frontiers], score)
 
 
 class PlanAction(Leaf):

@@ -15,10 +15,10 @@ import numpy as np
 from py_trees.common import Status
 
 from consistnav_bt.algo import states
-from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores, keep_frontier,
+from consistnav_bt.algo.stability import (docking_point, escape_subgoal, facing, frontier_scores,
                                           keep_recovery_subgoal, turn_toward)
 from consistnav_bt.engine import blackboard
-from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
+from consistnav_bt.leaves import ExecutiveLeaf, FrontierLeaf, Leaf, Param
 from consistnav_bt.task import STOP
 
 blackboard.define("/plan/wander", "dict | None", "RecoverySubgoal's held subgoal: xy, the step it "
@@ -109,7 +109,7 @@ class RecoverySubgoal(Leaf):
         return OK
 
 
-class SearchFrontierSubgoal(Leaf):
+class SearchFrontierSubgoal(FrontierLeaf):
     """SEARCH's frontier, somewhere new after a rejection: ``/plan/subgoal`` = the waypoint
     of the frontier of highest :func:`stability.frontier_scores`, kind ``frontier``.
 
@@ -129,37 +129,21 @@ class SearchFrontierSubgoal(Leaf):
     """
 
     PARAMS = {
-        "distance_weight": Param(float, 0.03, "score penalty per metre of planner distance", range=(0.0, None)),
-        "hysteresis": Param(float, 0.05, "score margin a new frontier needs to replace the current one", range=(0.0, None)),
-        "reach_radius": Param(float, 0.5, "metres: the current frontier subgoal counts as reached", range=(0.0, None)),
-        "keep_radius": Param(float, 0.75, "metres: a frontier this close to the current subgoal is the same frontier", range=(0.0, None)),
+        **FrontierLeaf.PARAMS,
         "lambda_r": Param(float, 0.3, "score penalty of a frontier near a failed region (value-map units; 0.3 = 10 m of detour)", range=(0.0, None)),
         "reject_radius": Param(float, 2.0, "metres: a frontier this close to a failed region is near it", range=(0.0, None)),
     }
-    READS = ("/map/frontiers", "/obs/pose", "/plan/subgoal", "/plan/subgoal_kind", "/exec/failed_regions")
-    WRITES = ("/plan/subgoal", "/plan/subgoal_kind")
+    READS = (*FrontierLeaf.READS, "/exec/failed_regions")
 
     def update(self) -> Status:
         frontiers = [f for f in self.read_or("/map/frontiers", []) or [] if np.isfinite(f.distance)]
         if not frontiers:
-            self.write("/plan/subgoal", None)
-            self.write("/plan/subgoal_kind", "none")
-            self.feedback_message = "no reachable frontier"
-            return NO
+            return self.no_frontier()
         wps = np.array([f.waypoint for f in frontiers], dtype=float)
         score = frontier_scores([f.value for f in frontiers], [f.distance for f in frontiers], wps,
                                 self.read_or("/exec/failed_regions", None), self.p.distance_weight,
                                 self.p.lambda_r, self.p.reject_radius)
-        current = self.read_or("/plan/subgoal", None)
-        if self.read_or("/plan/subgoal_kind", "none") != "frontier":
-            current = None
-        pose = np.asarray(self.read("/obs/pose"), float)
-        best = keep_frontier(wps, score, current, pose[:2], self.p.keep_radius, self.p.reach_radius,
-                             self.p.hysteresis)
-        self.write("/plan/subgoal", wps[best].copy())
-        self.write("/plan/subgoal_kind", "frontier")
-        self.feedback_message = f"frontier {best} of {len(frontiers)}, score {score[best]:.3f}"
-        return OK
+        return self.follow_frontier(wps, score)
 
 
 class RevisitSubgoal(ExecutiveLeaf):

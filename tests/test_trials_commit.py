@@ -95,7 +95,7 @@ protocol: {max_steps: 30}
 """
 
 
-def test_a_run_stamps_its_commit_and_each_resume_its_own(tmp_path):
+def test_a_run_stamps_its_commit_and_code_and_each_resume_its_own(tmp_path):
     (tmp_path / "s.yaml").write_text(SUITE)
     tree = tmp_path / "t.yaml"
     tree.write_text("version: 1\nname: t\nroot: Running\n")
@@ -103,14 +103,15 @@ def test_a_run_stamps_its_commit_and_each_resume_its_own(tmp_path):
     run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", episodes=2, **kw)
     here = commit.code_commit()
     run_file = tmp_path / "out" / "run.json"
-    assert json.loads(run_file.read_text())["commit"] == here
-    # as if the run had started at another commit with other code: the start stays, the
-    # resume adds its own
     run = json.loads(run_file.read_text())
+    assert run["commit"] == here and run["code"] == commit.code_version()
+    # as if the run had started at another commit with other code: the start stays, the
+    # resume adds its own commit and code version
     run_file.write_text(json.dumps({**run, "commit": "e" * 40, "code": "e" * 16}))
     run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", resume=True, **kw)
     run = json.loads(run_file.read_text())
     assert run["commit"] == "e" * 40 and run["resumes"][-1]["commit"] == here
+    assert run["code"] == "e" * 16 and run["resumes"][-1]["code"] == commit.code_version()
     assert commit.run_commits(run) == ["e" * 40, here]
 
 
@@ -159,16 +160,3 @@ def test_ablate_resumes_after_a_docs_only_commit_and_refuses_after_a_code_commit
     with pytest.raises(InputError) as info:
         check_commits(tmp_path, variants, "b" * 40, "2" * 16)
     assert info.value.code == "mixed-commits" and "aaaaaaaaaaaa" in str(info.value)
-
-
-def test_a_run_records_the_code_version_and_each_resume_its_own(tmp_path):
-    (tmp_path / "s.yaml").write_text(SUITE)
-    tree = tmp_path / "t.yaml"
-    tree.write_text("version: 1\nname: t\nroot: Running\n")
-    kw = dict(episode_fn=synthetic_episode, sampler=synthetic_sampler, progress=False)
-    run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", episodes=1, **kw)
-    run = json.loads((tmp_path / "out" / "run.json").read_text())
-    assert run["code"] == commit.code_version()
-    run_trial(tree, tmp_path / "s.yaml", tmp_path / "out", resume=True, **kw)
-    run = json.loads((tmp_path / "out" / "run.json").read_text())
-    assert run["code"] == commit.code_version() and run["resumes"][-1]["code"] == run["code"]

@@ -164,10 +164,10 @@ class EvidenceTracker:
 
     def on_tick(self, step: int, store: dict) -> None:
         """The :func:`~consistnav_bt.engine.loop.run_episode` hook."""
-        if self.target_visible(store.get("/obs/seg")):
+        seg = store.get("/obs/seg")
+        if self.target_visible(seg):
             self.visible_frames += 1
         true_hit = false_hit = False
-        seg = store.get("/obs/seg")
         for det in store.get("/perception/detections") or ():
             if getattr(det, "category", None) != self.target:
                 continue
