@@ -24,17 +24,21 @@ OK, NO = Status.SUCCESS, Status.FAILURE
 class SelectTopCandidate(ExecutiveLeaf):
     """Make the top viable candidate (highest pi) the active one, i*; FAILURE if none.
 
+    With ``tau_itm`` above 0, the top among those whose ITM history is at least ``tau_itm``
+    (as ``TopCandidateStrongOrPersistent`` with the same value ranks them).
+
     Usage in YAML::
 
         - sequence: [TopCandidateStrongOrPersistent, SelectTopCandidate, transition: SUSPECT]
     """
 
+    PARAMS = {"tau_itm": Param(float, 0.0, "only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0))}
     READS = ("/memory/pcm", "/obs/step")
     WRITES = ("/exec/active",)
 
     def update(self) -> Status:
         mem = self.memory()
-        i = -1 if mem is None else mem.top_viable(self.read("/obs/step"))
+        i = -1 if mem is None else mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm)
         self.write("/exec/active", int(i))
         return OK if i >= 0 else NO
 
@@ -230,12 +234,16 @@ class SwitchToBestUnfrozen(ExecutiveLeaf):
     FAILURE if there is none. Counts the switch in ``/exec/counters["switches"]`` and adds
     the abandoned docking point to the visited regions R_t.
 
+    With ``tau_itm`` above 0, only candidates whose ITM history is at least ``tau_itm``: the
+    switch goes straight to APPROACH, so it is held to SEARCH's entry rule.
+
     Usage in YAML::
 
-        - sequence: [FailoverBudgetLeft: {budget: 3}, SwitchToBestUnfrozen,
+        - sequence: [FailoverBudgetLeft: {budget: 3}, SwitchToBestUnfrozen: {tau_itm: 0.12},
                      transition: {to: APPROACH, reason: switch_candidate}]
     """
 
+    PARAMS = {"tau_itm": Param(float, 0.0, "only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0))}
     READS = ("/memory/pcm", "/exec/active", "/obs/step", "/exec/counters", "/exec/visited")
     WRITES = ("/exec/active", "/exec/counters", "/exec/visited")
 
@@ -243,7 +251,7 @@ class SwitchToBestUnfrozen(ExecutiveLeaf):
         mem, i = self.memory(), self.read("/exec/active")
         if mem is None:
             return NO
-        j = mem.top_viable(self.read("/obs/step"), exclude=i)
+        j = mem.top_viable(self.read("/obs/step"), exclude=i, min_itm=self.p.tau_itm)
         if j < 0:
             return NO
         if 0 <= i < len(mem):
@@ -309,6 +317,36 @@ class ReleaseCandidate(ExecutiveLeaf):
                 visited.append((float(dock[0]), float(dock[1])))
                 self.write("/exec/visited", visited)
         self.write("/exec/active", -1)
+        return OK
+
+
+class SelectLastResort(ExecutiveLeaf):
+    """Make the last resort's candidate (``LastResortDue``) active and remember it in
+    ``/exec/last_resort``, so FINAL_APPROACH takes it to its docking point and SUCCESS
+    stops there; FAILURE if none qualifies. Give it ``LastResortDue``'s ``m_obs`` and
+    ``tau_itm``.
+
+    Usage in YAML::
+
+        - sequence: [LastResortDue, SelectLastResort: {m_obs: 3, tau_itm: 0.12},
+                     transition: {to: FINAL_APPROACH, reason: last_resort}]
+    """
+
+    PARAMS = {
+        "m_obs": Param(int, 3, "target frames a candidate needs to be returned to", range=(1, 1000)),
+        "tau_itm": Param(float, 0.12, "ITM history a candidate needs to be returned to", range=(0.0, 1.0)),
+    }
+    READS = ("/memory/pcm", "/exec/active")
+    WRITES = ("/exec/active", "/exec/last_resort")
+
+    def update(self) -> Status:
+        mem = self.memory()
+        i = -1 if mem is None else fsec.last_resort_choice(mem, self.p.m_obs, self.p.tau_itm)
+        if i < 0:
+            return NO
+        self.write("/exec/active", int(i))
+        self.write("/exec/last_resort", int(i))
+        self.feedback_message = f"back to candidate {i} (iota_bar {float(mem.iota_bar[i]):.2f})"
         return OK
 
 

@@ -24,6 +24,7 @@ from py_trees.common import Status
 
 from consistnav_bt.algo import executive as fsec
 from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
+from consistnav_bt.task import FORWARD_STEP_M
 
 OK, NO = Status.SUCCESS, Status.FAILURE
 
@@ -32,17 +33,22 @@ class TopCandidateStrongOrPersistent(ExecutiveLeaf):
     """SEARCH -> SUSPECT guard: the top viable candidate is strong or persistent.
 
     SUCCESS if the viable candidate of highest pi (eq. viable_candidates) has
-    ``c_hat >= tau_strong`` or ``m+ >= m_persist``.
+    ``c_hat >= tau_strong`` or ``m+ >= m_persist``. With ``tau_itm`` above 0 only
+    candidates whose ITM history ``iota_bar`` is at least ``tau_itm`` (the verified gate's
+    own ITM term) are ranked: the executive does not commit to a hypothesis whose
+    image-text evidence already rules out the gate. Give ``SelectTopCandidate`` the same
+    ``tau_itm`` so that it picks the candidate this guard judged.
 
     Usage in YAML::
 
-        - sequence: [TopCandidateStrongOrPersistent: {tau_strong: 0.5, m_persist: 2},
-                     SelectTopCandidate, transition: {to: SUSPECT, reason: strong_top}]
+        - sequence: [TopCandidateStrongOrPersistent: {tau_strong: 0.5, m_persist: 2, tau_itm: 0.12},
+                     SelectTopCandidate: {tau_itm: 0.12}, transition: {to: SUSPECT, reason: strong_top}]
     """
 
     PARAMS = {
         "tau_strong": Param(float, 0.5, "a candidate with c_hat at least this is strong", range=(0.0, 1.0)),
         "m_persist": Param(int, 2, "a candidate seen in at least this many frames is persistent", range=(1, 1000)),
+        "tau_itm": Param(float, 0.0, "rank only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0)),
     }
     READS = ("/memory/pcm", "/obs/step")
 
@@ -50,7 +56,7 @@ class TopCandidateStrongOrPersistent(ExecutiveLeaf):
         mem = self.memory()
         if mem is None:
             return NO
-        i = mem.top_viable(self.read("/obs/step"))
+        i = mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm)
         if i < 0:
             return NO
         return OK if fsec.strong_or_persistent(mem.c_hat[i], mem.m_plus[i], self.p.tau_strong,
@@ -359,3 +365,65 @@ class HasActiveCandidate(Leaf):
 
     def update(self) -> Status:
         return OK if self.read("/exec/active") >= 0 else NO
+
+
+class LastResortDue(ExecutiveLeaf):
+    """SUCCESS when the action budget has just the steps left to go back to the best
+    hypothesis and stop there (not in the paper: docs/executive.md, "The last resort").
+
+    The best hypothesis is the candidate of highest ITM history among those with a docking
+    point that the agent has been beside (within the memory's visit radius of the centre),
+    seen as the target in ``m_obs`` frames and with ``iota_bar >= tau_itm``, failed ones
+    included (:func:`~consistnav_bt.algo.executive.last_resort_choice`). It is due when the steps left are at most ``margin + turn_factor * d /
+    0.25`` for the planner distance d to its docking point
+    (:func:`~consistnav_bt.algo.executive.last_resort_due`). FAILURE when nothing qualifies
+    or it is not due yet. It can fire again: a way back cut short (a stall sends FINAL_APPROACH
+    to FAILOVER and on to SEARCH) is taken up again at once.
+
+    Usage in YAML (SEARCH's first edge; ``SelectLastResort`` makes it active)::
+
+        - sequence: [LastResortDue: {m_obs: 3, tau_itm: 0.12, turn_factor: 1.5, margin: 20},
+                     SelectLastResort: {m_obs: 3, tau_itm: 0.12},
+                     transition: {to: FINAL_APPROACH, reason: last_resort}]
+    """
+
+    PARAMS = {
+        "m_obs": Param(int, 3, "target frames a candidate needs to be returned to", range=(1, 1000)),
+        "tau_itm": Param(float, 0.12, "ITM history a candidate needs to be returned to", range=(0.0, 1.0)),
+        "turn_factor": Param(float, 1.5, "steps per forward step on the way back (turns included)", range=(1.0, 10.0)),
+        "margin": Param(int, 20, "steps kept on top for turning and docking", range=(0, 10000)),
+    }
+    READS = ("/memory/pcm", "/obs/step", "/episode/max_steps", "/map/nav", "/episode/stack")
+
+    def update(self) -> Status:
+        mem = self.memory()
+        if mem is None:
+            return NO
+        i = fsec.last_resort_choice(mem, self.p.m_obs, self.p.tau_itm)
+        if i < 0:
+            return NO
+        d = float(self.nav_query().distance(mem.dock_of(i)))
+        left = int(self.read("/episode/max_steps")) - int(self.read("/obs/step"))
+        self.feedback_message = f"candidate {i}: {left} steps left, {d:.1f} m back"
+        return OK if fsec.last_resort_due(left, d, FORWARD_STEP_M, self.p.turn_factor,
+                                          self.p.margin) else NO
+
+
+class LastResortActive(Leaf):
+    """SUCCESS while the active candidate is the one the last resort returned to.
+
+    In FINAL_APPROACH, an edge of its own before the dock timeout: the way back from the
+    last resort is longer than a docking run, and a timeout there would end the episode
+    without a STOP after all.
+
+    Usage in YAML::
+
+        - LastResortActive    # FINAL_APPROACH: no dock timeout on the way back
+    """
+
+    READS = ("/exec/last_resort", "/exec/active")
+
+    def update(self) -> Status:
+        lr = self.read("/exec/last_resort")
+        return OK if lr >= 0 and lr == self.read("/exec/active") else NO
+

@@ -19,19 +19,24 @@ OK, NO = Status.SUCCESS, Status.FAILURE
 class GreedySelectCandidate(ExecutiveLeaf):
     """The "+PCM" ablation: each tick, the top viable candidate by pi becomes i* (or -1).
 
-    No commitment: the choice can change every tick. Always SUCCESS.
+    No commitment: the choice can change every tick. With ``tau_itm`` above 0, only
+    candidates whose ITM history ``iota_bar`` is at least ``tau_itm`` are ranked: the memory's
+    image-text evidence suppresses hypotheses the ITM model rejects (wall patches and
+    furniture of other categories that the detector keeps calling the target). Always SUCCESS.
 
     Usage in YAML::
 
-        - GreedySelectCandidate
+        - GreedySelectCandidate: {tau_itm: 0.12}
     """
 
+    PARAMS = {"tau_itm": Param(float, 0.0, "only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0))}
     READS = ("/memory/pcm", "/obs/step")
     WRITES = ("/exec/active",)
 
     def update(self) -> Status:
         mem = self.memory()
-        self.write("/exec/active", -1 if mem is None else int(mem.top_viable(self.read("/obs/step"))))
+        i = -1 if mem is None else int(mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm))
+        self.write("/exec/active", i)
         return OK
 
 

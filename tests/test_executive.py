@@ -411,3 +411,125 @@ def test_face_candidate_counts_its_turns_afresh_at_every_viewpoint():
         ct.tree.tick()
         turns.append(bb["/plan/proposed_action"])
     assert turns == ["LEFT"] * MAX_FACE_TURNS
+
+
+# -- commitment needs ITM support ---------------------------------------------------------
+
+def _two_candidates(itm_near=0.05, itm_far=0.3):
+    """Candidate 0 at (2, 0), seen in 8 frames (top of pi) with ITM ``itm_near``; candidate 1
+    at (-3, 0), seen in 3, ITM ``itm_far``."""
+    mem = CandidateMemory()
+    mem.update(np.array([[2.0, 0.0], [-3.0, 0.0]]), np.array([True, True]),
+               np.array([0.9, 0.6]), np.array([itm_near, itm_far]), 0)
+    for t in range(1, 8):
+        xy, itm = ([[2.0, 0.0], [-3.0, 0.0]], [itm_near, itm_far]) if t < 3 else ([[2.0, 0.0]], [itm_near])
+        mem.update(np.array(xy), np.ones(len(xy), bool), np.full(len(xy), 0.9), np.array(itm), t)
+    return mem
+
+
+def test_top_viable_skips_candidates_below_min_itm():
+    mem = _two_candidates()
+    assert mem.top_viable(5) == 0
+    assert mem.top_viable(5, min_itm=0.12) == 1
+    assert mem.top_viable(5, min_itm=0.5) == -1
+
+
+def test_search_commits_only_to_a_candidate_with_itm_support():
+    text = """
+version: 1
+name: t
+root:
+  selector:
+    - sequence: [{TopCandidateStrongOrPersistent: {tau_itm: 0.12}}, {SelectTopCandidate: {tau_itm: 0.12}},
+                 {transition: {to: SUSPECT, reason: strong_top}}]
+    - Success
+"""
+    _tick(text, {"/memory/pcm": _two_candidates(), "/obs/step": 5})
+    assert blackboard.storage()["/exec/state"] == "SUSPECT" and blackboard.storage()["/exec/active"] == 1
+    _tick(text, {"/memory/pcm": _two_candidates(itm_far=0.1), "/obs/step": 5})
+    assert blackboard.storage()["/exec/state"] == "SEARCH"        # neither has ITM support
+    _tick(text.replace("tau_itm: 0.12", "tau_itm: 0.0"), {"/memory/pcm": _two_candidates(itm_far=0.1), "/obs/step": 5})
+    assert blackboard.storage()["/exec/active"] == 0              # 0: the paper's rule, any
+
+
+def test_failover_switch_only_to_a_candidate_with_itm_support():
+    text = "version: 1\nname: t\nroot: {SwitchToBestUnfrozen: {tau_itm: 0.12}}\n"
+    ct = _tick(text, {"/memory/pcm": _two_candidates(itm_far=0.1), "/exec/active": 1, "/obs/step": 5})
+    assert ct.root.status == Status.FAILURE and blackboard.storage()["/exec/active"] == 1
+    ct = _tick(text, {"/memory/pcm": _two_candidates(itm_near=0.3), "/exec/active": 1, "/obs/step": 5})
+    assert ct.root.status == Status.SUCCESS and blackboard.storage()["/exec/active"] == 0
+
+
+def test_greedy_pcm_selects_only_candidates_with_itm_support():
+    text = "version: 1\nname: t\nroot: {GreedySelectCandidate: {tau_itm: 0.12}}\n"
+    _tick(text, {"/memory/pcm": _two_candidates(), "/obs/step": 5})
+    assert blackboard.storage()["/exec/active"] == 1
+    _tick("version: 1\nname: t\nroot: GreedySelectCandidate\n", {"/memory/pcm": _two_candidates(), "/obs/step": 5})
+    assert blackboard.storage()["/exec/active"] == 0
+
+
+# -- the last resort ----------------------------------------------------------------------
+
+def test_last_resort_predicates_by_hand():
+    has_dock = np.array([True, True, False, True, True, True])
+    visited = np.array([True, True, True, True, True, False])
+    m_plus = np.array([5, 2, 9, 4, 3, 9])
+    iota = np.array([0.30, 0.40, 0.50, 0.10, 0.35, 0.60])
+    mask = fsec.last_resort_mask(has_dock, visited, m_plus, iota, m_obs=3, tau_itm=0.12)
+    # out: 2 frames, no dock, ITM 0.10, never been beside it
+    assert mask.tolist() == [True, False, False, False, True, False]
+    assert fsec.best_last_resort(iota, mask) == 4                # the highest ITM history
+    assert fsec.best_last_resort(iota, np.zeros(6, bool)) == -1
+    assert fsec.return_steps(2.0, 0.25, 1.5, 20) == pytest.approx(32.0)   # 20 + 1.5 * 8
+    assert fsec.last_resort_due(32, 2.0, 0.25, 1.5, 20)
+    assert not fsec.last_resort_due(33, 2.0, 0.25, 1.5, 20)
+    assert not fsec.last_resort_due(0, math.inf, 0.25, 1.5, 20)  # an unreachable point: never
+
+
+LAST_RESORT = """
+version: 1
+name: t
+root:
+  selector:
+    - sequence: [{LastResortDue: {m_obs: 3, tau_itm: 0.12, turn_factor: 1.5, margin: 20}},
+                 {SelectLastResort: {m_obs: 3, tau_itm: 0.12}},
+                 {transition: {to: FINAL_APPROACH, reason: last_resort}}]
+    - Success
+"""
+
+
+def _last_resort_store(step):
+    mem = _two_candidates(itm_near=0.35, itm_far=0.2)
+    mem.set_dock(0, np.array([1.4, 0.0]))       # 1.4 m from the agent: 20 + 1.5 * 5.6 = 28.4 steps
+    mem.set_dock(1, np.array([-2.4, 0.0]))
+    mem.f[0] = 1                                # failed by VERIFY: still the best hypothesis
+    mem.last_visit[:] = 100                     # the agent has been beside both
+    h = Harness(Script(start=(0.0, 0.0, 0.0)))
+    h.reset()
+    return {"/memory/pcm": mem, "/obs/step": step, "/episode/max_steps": 300, "/episode/stack": h,
+            "/map/nav": h.nav(), "/exec/active": -1}
+
+
+def test_last_resort_returns_to_the_best_hypothesis_when_the_budget_runs_low():
+    _tick(LAST_RESORT, _last_resort_store(step=270))             # 30 steps left: not yet
+    assert blackboard.storage()["/exec/state"] == "SEARCH"
+    _tick(LAST_RESORT, _last_resort_store(step=272))             # 28 steps left: due
+    store = blackboard.storage()
+    assert store["/exec/state"] == "FINAL_APPROACH" and store["/exec/transitions"][-1]["reason"] == "last_resort"
+    assert store["/exec/active"] == 0 and store["/exec/last_resort"] == 0
+
+
+def test_last_resort_active_holds_off_the_dock_timeout():
+    text = """
+version: 1
+name: t
+root:
+  selector:
+    - LastResortActive
+    - sequence: [{StateTimeout: {steps: 20}}, {transition: {to: FAILOVER, reason: dock_timeout}}]
+    - Success
+"""
+    for last_resort, state in ((0, "FINAL_APPROACH"), (-1, "FAILOVER")):
+        _tick(text, {"/exec/state": "FINAL_APPROACH", "/exec/entered_step": 0, "/obs/step": 60,
+                     "/exec/active": 0, "/exec/last_resort": last_resort})
+        assert blackboard.storage()["/exec/state"] == state

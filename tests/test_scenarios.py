@@ -332,6 +332,30 @@ def test_verify_gives_up_after_its_views(trees):
     assert r.transitions[i + 1]["step"] - r.transitions[i]["step"] <= 3 * 30
 
 
+@pytest.mark.parametrize("name", ["full", "pcm_fsec"])
+@pytest.mark.parametrize("seed", [1, 2])
+def test_last_resort_returns_to_the_failed_candidate_when_the_budget_runs_out(trees, name, seed):
+    """Not in the paper: with every hypothesis failed and the budget nearly out, the
+    executive goes back to the best one it docked at (highest ITM history) and stops there,
+    instead of timing out (a timeout fails the episode whatever the agent was doing). Here
+    VERIFY fails a chair it no longer sees; the frontier is explored; at the end of the
+    budget the agent returns to the chair, which is the target."""
+    r = Harness(unseen_at_dock_script(seed, steps=(0, 30), fov_only=False)).run(trees[name])
+    p = path(r)
+    assert ("VERIFY", "FAILOVER", "verify_timeout") in p
+    assert p[-2:] == [("SEARCH", "FINAL_APPROACH", "last_resort"), ("FINAL_APPROACH", "SUCCESS", "docked")]
+    assert r.stopped and r.final_state == "SUCCESS"
+    start = next(t["step"] for t in r.transitions if t["reason"] == "last_resort")
+    assert start >= 250 - 60                 # only when the budget runs low (250 steps here)
+
+
+def test_a_candidate_the_itm_rejects_is_neither_pursued_nor_returned_to(trees):
+    # the same chair with an ITM history below tau_itm (commit_itm): SEARCH never commits to
+    # it, so no detour to it, and the last resort does not stop at it either
+    r = Harness(unseen_at_dock_script(1, steps=(0, 30), fov_only=False, itm=0.08)).run(trees["full"])
+    assert r.transitions == [] and not r.stopped
+
+
 # -- a failover that does not forget where the target was seen --------------------------------
 
 def seen_again_later_script(seed):
@@ -393,7 +417,8 @@ def test_search_after_a_rejection_prefers_a_frontier_away_from_it(trees, seed):
 def test_verify_takes_another_view_only_when_the_itm_history_supports_the_candidate(trees):
     # the same chair hidden from its docking point, but with a wall's image-text score (0.05,
     # below tau_itm): looking again from other sides would only pile up hallucinations there
-    r = Harness(unseen_at_dock_script(1, itm=0.05)).run(trees["full"])
+    # (commit_itm 0: the shipped tree does not commit to such a candidate at all)
+    r = Harness(unseen_at_dock_script(1, itm=0.05)).run(compile_file("trees/consistnav.yaml", {"commit_itm": 0.0}))
     p = path(r)
     i = next(k for k, e in enumerate(p) if e[1] == "VERIFY")
     assert p[i + 1] == ("VERIFY", "FAILOVER", "verify_timeout")

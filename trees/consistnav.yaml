@@ -46,6 +46,10 @@ params:
   m_obs: 3              # eq. (verified_gate): M_obs
   tau_itm: 0.12         # eq. (verified_gate): tau_itm (paper)
   dominance: view       # eq. (verified_gate)'s m+ > m- over the current view's window (episode: the paper's counts)
+  commit_itm: 0.12      # commit (SEARCH -> SUSPECT, failover switch) only to a candidate whose ITM
+                        #   history is at least the gate's tau_itm: it could not pass the gate otherwise
+  last_resort_turns: 1.5   # not in the paper: when the budget has margin + turns * d / 0.25 steps left,
+  last_resort_margin: 20   #   go back to the best hypothesis docked at (d m away) and stop there
   verify_budget: 30     # steps one verification view may take (reach the viewpoint, look)
   views: 3              # VERIFY from up to 3 viewpoints (the docking point first), ...
   looks: 8              # ... 8 steps facing the candidate at each, ...
@@ -114,7 +118,9 @@ root:
                                      view_change_deg: $view_change_deg, view_r_min: $view_r_min,
                                      view_r_max: $view_r_max, view_max_path: $view_max_path,
                                      revisit_after: $revisit_after,
-                                     lambda_r: $lambda_r, reject_radius: $reject_radius}
+                                     lambda_r: $lambda_r, reject_radius: $reject_radius,
+                                     commit_itm: $commit_itm, last_resort_turns: $last_resort_turns,
+                                     last_resort_margin: $last_resort_margin}
                         - state:                   # the failure loop's hub
                             is: FAILOVER
                             children:
@@ -122,7 +128,7 @@ root:
                               - subtree:
                                   ref: failover
                                   params: {recent_steps: $recent_steps, r_close: $r_close,
-                                           failover_budget: $failover_budget}
+                                           failover_budget: $failover_budget, commit_itm: $commit_itm}
                               - selector:          # the subgoal of the state just entered
                                   name: failover_subgoal
                                   children:

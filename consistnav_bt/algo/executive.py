@@ -19,6 +19,10 @@ the order the failover subtree lists them::
     FAILOVER --failover budget left & a viable other--> APPROACH   (switch candidate)
     FAILOVER --otherwise--> SEARCH                    (return to frontier search)
 
+and, not in the paper, the last resort at the end of the action budget::
+
+    SEARCH --last_resort_due--> FINAL_APPROACH (best_last_resort) --docked--> SUCCESS
+
 Distances (DESIGN.md, "The executive, from the paper"): a candidate's ``mu`` is the
 object's centre, inside the furniture; every distance the agent closes is the *planner*
 distance from the agent to the candidate's *docking point* (a navigable point beside it,
@@ -30,6 +34,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from consistnav_bt.algo import states
 
@@ -252,6 +258,64 @@ def recently_verified_close(verified_step: int, step: int, recent_steps: int,
 def failover_budget_left(used: int, budget: int) -> bool:
     """Failover route 2 needs budget: fewer than ``budget`` candidate switches so far."""
     return used < budget
+
+
+# -- the last resort -------------------------------------------------------------------
+#
+# Not in the paper, which does not say what the executive does when the action budget runs
+# out with every hypothesis failed: a timeout. Ending without a STOP is a failure whatever
+# the agent was doing, so in the last steps the executive goes back to the best hypothesis
+# it has docked at and stops there (docs/executive.md, "The last resort").
+
+def last_resort_mask(has_dock: np.ndarray, visited: np.ndarray, m_plus: np.ndarray,
+                     iota_bar: np.ndarray, m_obs: int, tau_itm: float) -> np.ndarray:
+    """Candidates the executive may return to at the end of the budget: it has a docking
+    point for them and has been beside them (``visited``: within the memory's visit radius
+    of the centre, so the way there is known to work - not a candidate whose approach
+    stalled), they were seen as the target in at least ``m_obs`` frames, and their ITM
+    history is at least ``tau_itm`` (the gate's own ITM term). Failed ones included: that is
+    what a last resort is for."""
+    return (np.asarray(has_dock, bool) & np.asarray(visited, bool) & (np.asarray(m_plus) >= m_obs)
+            & (np.asarray(iota_bar) >= tau_itm))
+
+
+def best_last_resort(iota_bar: np.ndarray, mask: np.ndarray) -> int:
+    """The candidate of highest ITM history among ``mask`` (ties: lowest id), or -1.
+
+    The ITM history ranks them, not the counts: a candidate that failed verification did so
+    on its counts or its window (a detector whose errors persist per view labels a true
+    target as a look-alike from where VERIFY looks), while the image-text score is the one
+    cue that separates target from look-alike on every failed candidate of val
+    (docs/executive.md)."""
+    mask = np.asarray(mask, bool)
+    if not mask.any():
+        return -1
+    return int(np.argmax(np.where(mask, np.asarray(iota_bar, float), -np.inf)))
+
+
+def last_resort_choice(mem, m_obs: int, tau_itm: float) -> int:
+    """The candidate of a :class:`~consistnav_bt.algo.memory.CandidateMemory` the last
+    resort returns to (:func:`last_resort_mask`, :func:`best_last_resort`), or -1."""
+    n = len(mem)
+    if n == 0:
+        return -1
+    mask = last_resort_mask(~np.isnan(mem.dock[:, 0]), mem.last_visit >= 0, mem.m_plus,
+                            mem.iota_bar, m_obs, tau_itm)
+    return best_last_resort(mem.iota_bar, mask)
+
+
+def return_steps(d_path: float, step_m: float, turn_factor: float, margin: int) -> float:
+    """Steps to budget for going back to a docking point ``d_path`` away (planner metres):
+    ``margin + turn_factor * d_path / step_m`` (each forward step of ``step_m`` needs about
+    ``turn_factor - 1`` turns besides)."""
+    return margin + turn_factor * d_path / step_m
+
+
+def last_resort_due(steps_left: int, d_path: float, step_m: float, turn_factor: float,
+                    margin: int) -> bool:
+    """The action budget has only the steps left that going back to the docking point takes
+    (:func:`return_steps`); never for an unreachable point."""
+    return math.isfinite(d_path) and steps_left <= return_steps(d_path, step_m, turn_factor, margin)
 
 
 def can_return_to(state: str) -> bool:

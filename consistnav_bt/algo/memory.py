@@ -417,13 +417,16 @@ class CandidateMemory:
         return bool(d["f"][i] == 0 and t >= d["u"][i] and d["m_plus"][i] > d["m_minus"][i]
                     and d["c_hat"][i] >= cfg.tau_c and d["s"][i] >= cfg.tau_cons)
 
-    def top_viable(self, t: int, exclude: int | None = None) -> int:
-        """The viable candidate of highest pi (ties: lowest id), or -1; ``exclude`` skips one."""
+    def top_viable(self, t: int, exclude: int | None = None, min_itm: float = 0.0) -> int:
+        """The viable candidate of highest pi (ties: lowest id), or -1; ``exclude`` skips one,
+        ``min_itm`` skips those whose ITM history ``iota_bar`` is below it."""
         if self._n == 0:
             return -1
         mask = self.viable(t)
         if exclude is not None and 0 <= exclude < self._n:
             mask[exclude] = False
+        if min_itm > 0.0:
+            mask &= self._data["iota_bar"][: self._n] >= min_itm
         if not mask.any():
             return -1
         pi = np.where(mask, self._data["pi"][: self._n], -np.inf)

@@ -100,6 +100,8 @@ for _k, _t, _d in (
     ("/exec/counters", "dict[str,int]", "executive counters (k_app, failovers, ...)"),
     ("/exec/visited", "list[(x,y)]", "visited regions R_t"),
     ("/exec/failed_regions", "list[(x,y)]", "failed regions F_t"),
+    ("/exec/last_resort", "int", "the candidate the executive returned to when the action budget "
+     "ran low (LastResortDue / SelectLastResort), or -1"),
     ("/exec/transitions", "list[dict]", "transitions taken this episode: step, from, to, reason, node"),
     ("/plan/subgoal", "ndarray[2] | None", "the subgoal gamma_t* the planner drives to"),
     ("/plan/subgoal_kind", "str", "frontier, approach, verify, dock, recovery, face (turning to "
@@ -140,6 +142,7 @@ def reset(initial: dict[str, object] | None = None) -> None:
     store["/exec/counters"] = {}
     store["/exec/visited"] = []
     store["/exec/failed_regions"] = []
+    store["/exec/last_resort"] = -1
     store["/exec/transitions"] = []
     store["/obs/step"] = 0
     store["/plan/subgoal"] = None

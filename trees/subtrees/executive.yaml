@@ -52,6 +52,9 @@ params:
   reject_radius: 2.0    # ... within this distance of it (m)
   final_budget: 20      # FINAL_APPROACH -> FAILOVER after this many steps
   dominance: view       # the gate's m+ > m- over the current view's window (episode: the paper's counts; each view keeps its own window either way)
+  commit_itm: 0.12      # SEARCH -> SUSPECT only for a candidate whose ITM history is at least this (the gate's tau_itm; 0: any)
+  last_resort_turns: 1.5   # the last resort: back to the best hypothesis when the budget has
+  last_resort_margin: 20   #   margin + turns * d / 0.25 steps left (d: planner m to its docking point)
 root:
   selector:
     name: executive
@@ -62,11 +65,19 @@ root:
             - selector:
                 name: search_edges
                 children:
+                  - sequence:            # not in the paper: the budget is nearly out, go back and stop
+                      name: last_resort
+                      children:
+                        - LastResortDue: {m_obs: $m_obs, tau_itm: $tau_itm, turn_factor: $last_resort_turns,
+                                          margin: $last_resort_margin}
+                        - SelectLastResort: {m_obs: $m_obs, tau_itm: $tau_itm}
+                        - transition: {to: FINAL_APPROACH, reason: last_resort}
                   - sequence:
                       name: strong_or_persistent_top
                       children:
-                        - TopCandidateStrongOrPersistent: {tau_strong: $tau_strong, m_persist: $m_persist}
-                        - SelectTopCandidate
+                        - TopCandidateStrongOrPersistent: {tau_strong: $tau_strong, m_persist: $m_persist,
+                                                           tau_itm: $commit_itm}
+                        - SelectTopCandidate: {tau_itm: $commit_itm}
                         - transition: {to: SUSPECT, reason: strong_or_persistent}
                   - Success
             - selector:
@@ -162,6 +173,7 @@ root:
                   - sequence: [{Docked: {r_dock: $r_stop}}, {transition: {to: SUCCESS, reason: docked}}]
                   - sequence: [CandidateInvalidated, {ItmHistoryBelow: {tau_itm: $tau_itm}}, MarkActiveFailed,
                                {transition: {to: FAILOVER, reason: refuted}}]
+                  - LastResortActive     # the way back from the last resort: no dock timeout
                   - sequence: [{StateTimeout: {steps: $final_budget}}, {transition: {to: FAILOVER, reason: dock_timeout}}]
                   - Success
             - CandidateSubgoal: {kind: dock}

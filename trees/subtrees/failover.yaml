@@ -20,6 +20,7 @@ params:
   r_close: 1.5          # route 1: docking point within this planner distance (m)
   dock_retries: 2       # route 1: at most this many docking-point refreshes per episode
   failover_budget: 3    # route 2: at most this many candidate switches per episode
+  commit_itm: 0.12      # route 2: only to a candidate whose ITM history is at least this (0: any)
 root:
   selector:
     name: failover_routes
@@ -36,7 +37,7 @@ root:
           name: switch_candidate
           children:
             - FailoverBudgetLeft: {counter: switches, budget: $failover_budget}
-            - SwitchToBestUnfrozen
+            - SwitchToBestUnfrozen: {tau_itm: $commit_itm}
             - transition: {to: APPROACH, reason: switch_candidate}
       - sequence:
           name: return_to_search

@@ -32,5 +32,5 @@ root:
           name: switch_candidate
           children:
             - FailoverBudgetLeft: {counter: switches, budget: $failover_budget}
-            - SwitchToBestUnfrozen
+            - SwitchToBestUnfrozen: {tau_itm: $commit_itm}
             - transition: {to: APPROACH, reason: switch_candidate}
