@@ -369,7 +369,7 @@ class HasActiveCandidate(Leaf):
 
 class LastResortDue(ExecutiveLeaf):
     """SUCCESS when the action budget has just the steps left to go back to the best
-    hypothesis and stop there (not in the paper: docs/executive.md, "The last resort").
+    hypothesis and stop there (not in the paper: docs/executive.md, "A third round").
 
     The best hypothesis is the candidate of highest ITM history among those with a docking
     point that the agent has been beside (within the memory's visit radius of the centre),

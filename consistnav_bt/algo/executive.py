@@ -265,7 +265,7 @@ def failover_budget_left(used: int, budget: int) -> bool:
 # Not in the paper, which does not say what the executive does when the action budget runs
 # out with every hypothesis failed: a timeout. Ending without a STOP is a failure whatever
 # the agent was doing, so in the last steps the executive goes back to the best hypothesis
-# it has docked at and stops there (docs/executive.md, "The last resort").
+# it has been beside and stops there (docs/executive.md, "A third round": the last resort).
 
 def last_resort_mask(has_dock: np.ndarray, visited: np.ndarray, m_plus: np.ndarray,
                      iota_bar: np.ndarray, m_obs: int, tau_itm: float) -> np.ndarray:

@@ -15,6 +15,10 @@
 # alone, VERIFY looks from its other sides first (a detector whose errors persist per view
 # turns the counts against a true target as soon as it is seen from a side it is mislabelled from).
 #
+# SEARCH commits (to SUSPECT) only to a candidate whose ITM history is at least commit_itm,
+# and its first edge is the last resort (not in the paper): with just the steps left to get
+# there, back to the best hypothesis the agent has been beside, FINAL_APPROACH, and STOP.
+#
 # Inside a branch the edges are tried in order and the first that holds fires; "Success"
 # closes each edge list so that the branch goes on to its subgoal when no edge fires.
 # Invalidation comes first in every committed state: a candidate that left the viable set
