@@ -336,7 +336,9 @@ def crowded_script(n: int = 200, seed: int = 0) -> Script:
     """A script whose memory holds about ``n`` candidates for the whole episode.
 
     ``n`` chair-like objects seen once at step 0 (each founds a candidate), 10 weak,
-    flickering chairs (ITM 0.2, above the executive's commit threshold of 0.12) and 10 sofas
+    flickering chairs (ITM 0.2, above the executive's commit threshold of 0.12, so it
+    commits to them; score 0.25, below the verified gate's tau_conf of 0.30, so VERIFY never
+    confirms them and the episode does not end in SUCCESS) and 10 sofas
     detected all episode long (so the memory keeps changing),
     and two far frontiers: the agent pursues, verifies and fails over candidates for the
     whole run. The tick benchmarks and the tick-budget test use it (issue: one tick of
@@ -345,7 +347,7 @@ def crowded_script(n: int = 200, seed: int = 0) -> Script:
     rng = np.random.default_rng(seed)
     objs = [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.6, detect_range=80,
                            steps=(0, 1)) for _ in range(n)]
-    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.3, itm=0.2,
+    objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "chair", score=0.25, itm=0.2,
                             p_detect=0.2, detect_range=80) for _ in range(10)]
     objs += [ScriptedObject(tuple(rng.uniform(-20, 20, 2)), "sofa", p_detect=0.2, detect_range=80)
              for _ in range(10)]
