@@ -287,6 +287,35 @@ class VerifyViewDone(ExecutiveLeaf):
         return OK if done else NO
 
 
+class ViewBlocked(ExecutiveLeaf):
+    """VERIFY guard: the current verification view is blocked (:func:`executive.view_blocked`):
+    its last ``blank_looks`` looks in a row, facing i*, showed (almost) no valid depth
+    (``/exec/pursuit.blank``, counted by ``FaceCandidateAtDock``) - a wall between the
+    viewpoint and the candidate. No detector can see the candidate from there, so the view
+    ends now rather than after ``looks`` steps: beside ``VerifyViewDone`` in both the
+    next-view and the verify-timeout edges. ``blank_looks: 0`` turns it off.
+
+    Usage in YAML::
+
+        - sequence:
+            - selector: [VerifyViewDone: {looks: 8, budget: 30}, ViewBlocked: {blank_looks: 2}]
+            - NextVerifyView: {views: 3}
+    """
+
+    PARAMS = {
+        "blank_looks": Param(int, 2, "blank looks in a row that end the view (0: never)", range=(0, 10000)),
+    }
+    READS = ("/exec/pursuit", "/exec/entered_step")
+
+    def update(self) -> Status:
+        pursuit = self.pursuit()
+        if pursuit.verify_entered != self.read("/exec/entered_step"):   # this VERIFY's views not begun
+            return NO
+        blocked = fsec.view_blocked(pursuit.blank, self.p.blank_looks)
+        self.feedback_message = f"view {pursuit.view}: {pursuit.blank} blank looks in a row"
+        return OK if blocked else NO
+
+
 class Docked(ExecutiveLeaf):
     """FINAL_APPROACH -> SUCCESS guard: the agent is within ``r_dock`` (planner distance) of
     i*'s docking point now.

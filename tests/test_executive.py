@@ -99,6 +99,20 @@ def test_verify_view_predicates():
     assert p.view == 0 and p.bearings == [] and p.verify_entered == -1
 
 
+def test_view_blocked_after_blank_looks_and_the_count_restarts_per_view():
+    assert fsec.view_blocked(2, 2) and fsec.view_blocked(3, 2)
+    assert not fsec.view_blocked(1, 2)
+    assert not fsec.view_blocked(5, 0)                               # 0: the check is off
+    p = Pursuit()
+    p.restart(1, 0)
+    p.blank = 2
+    p.next_view(5, (1.0, 0.0), 1.0)
+    assert p.blank == 0                                              # a new viewpoint, a new count
+    p.blank = 1
+    p.begin_views(9, 8, 0.0)
+    assert p.blank == 0
+
+
 def test_pursuit_tracks_d_best_and_improvement_by_eps():
     p = Pursuit()
     p.restart(3, 10)

@@ -332,6 +332,34 @@ def test_verify_gives_up_after_its_views(trees):
     assert r.transitions[i + 1]["step"] - r.transitions[i]["step"] <= 3 * 30
 
 
+def test_a_verification_view_facing_a_wall_ends_after_its_blank_looks(trees):
+    """VERIFY that can see the candidate: a viewpoint with a wall between it and the
+    candidate (test2's apartment-3069-e00: the ring round a sofa reaches past a wall's end)
+    shows the camera no valid depth where the candidate should be. After ``blank_looks`` (2)
+    such looks in a row the view ends and VERIFY moves to its next viewpoint, instead of
+    spending its 8 looks on the wall; with ``blank_looks: 0`` (the check off) it looks 8 times."""
+    def run(tree):
+        script = Script(target="chair", seed=1, max_steps=250, frontiers=[(8.0, 0.0)],
+                        walls=[(3.05, 1.12, 3.35, 1.2)],     # 0.4 m in front of the second viewpoint
+                        objects=[ScriptedObject((3.0, 1.5), "chair", p_detect=0.5, score=0.6, itm=0.3,
+                                                min_range=0.8, steps=(0, 30))])
+        looks = {}                                       # view -> (looks, blank looks) when it ended
+
+        def on_tick(step, store):
+            p = store.get("/exec/pursuit")
+            if store["/exec/state"] == "VERIFY":
+                looks[p.view] = (p.looked, p.blank)
+
+        r = Harness(script).run(tree, on_tick=on_tick)
+        return r, looks
+
+    r, looks = run(trees["full"])
+    assert looks[1] == (2, 2) and 2 in looks           # two blank looks, then the third view
+    assert ("VERIFY", "FAILOVER", "verify_timeout") in path(r)
+    _, looks_off = run(compile_file("trees/consistnav.yaml", {"blank_looks": 0}))
+    assert looks_off[1][0] == 8 and looks_off[1][1] >= 2   # the same wall, looked at 8 times
+
+
 @pytest.mark.parametrize("name", ["full", "pcm_fsec"])
 @pytest.mark.parametrize("seed", [1, 2])
 def test_last_resort_returns_to_the_failed_candidate_when_the_budget_runs_out(trees, name, seed):

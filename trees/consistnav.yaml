@@ -53,6 +53,8 @@ params:
   verify_budget: 30     # steps one verification view may take (reach the viewpoint, look)
   views: 3              # VERIFY from up to 3 viewpoints (the docking point first), ...
   looks: 8              # ... 8 steps facing the candidate at each, ...
+  blank_looks: 2        # ... a view whose looks show (almost) no valid depth twice in a row
+                        #   faces a wall, not the candidate: it ends at once (0: off)
   view_change_deg: 90   # ... each at least 90 deg round the candidate from the others, ...
   view_r_min: 0.9       # ... 0.9-1.3 m from its centre: beside a chair the depth camera
   view_r_max: 1.3       #     (>= 0.5 m) does not see it, ...
@@ -114,7 +116,7 @@ root:
                                      r_v: $r_v, r_extra: $r_extra, n_verify: $n_verify, patience: $patience,
                                      r_stop: $r_stop,
                                      tau_conf: $tau_conf, m_obs: $m_obs, tau_itm: $tau_itm, dominance: $dominance,
-                                     verify_budget: $verify_budget, views: $views, looks: $looks,
+                                     verify_budget: $verify_budget, views: $views, looks: $looks, blank_looks: $blank_looks,
                                      view_change_deg: $view_change_deg, view_r_min: $view_r_min,
                                      view_r_max: $view_r_max, view_max_path: $view_max_path,
                                      revisit_after: $revisit_after,

@@ -64,6 +64,8 @@ class Pursuit:
         verify_entered: the ``/exec/entered_step`` of the VERIFY these views belong to
             (-1: none; a new VERIFY starts again from the docking point).
         d_view: planner distance to the current viewpoint (``d_now`` at the docking point).
+        blank: looks in a row at the current viewpoint whose frame had (almost) no valid
+            depth (:func:`~consistnav_bt.algo.stability.blank_look`): the view is blocked.
     """
 
     candidate: int = -1
@@ -80,6 +82,7 @@ class Pursuit:
     bearings: list[float] = field(default_factory=list)
     verify_entered: int = -1
     d_view: float = math.inf
+    blank: int = 0
 
     def restart(self, candidate: int, t: int) -> None:
         """Start tracking ``candidate`` from scratch at step ``t``."""
@@ -93,7 +96,7 @@ class Pursuit:
     def begin_views(self, t: int, entered: int, bearing: float | None) -> None:
         """Start the views of a VERIFY entered at step ``entered``: view 0 is the docking
         point, whose bearing from the candidate's centre is ``bearing`` (None: no point)."""
-        self.view, self.view_xy, self.view_started, self.looked = 0, None, t, 0
+        self.view, self.view_xy, self.view_started, self.looked, self.blank = 0, None, t, 0, 0
         self.bearings = [] if bearing is None else [float(bearing)]
         self.verify_entered = entered
         self.d_view = self.d_now
@@ -102,7 +105,7 @@ class Pursuit:
         """Move on to the next viewpoint ``xy`` (bearing ``bearing`` from the centre) at ``t``."""
         self.view += 1
         self.view_xy = (float(xy[0]), float(xy[1]))
-        self.view_started, self.looked = t, 0
+        self.view_started, self.looked, self.blank = t, 0, 0
         self.bearings.append(float(bearing))
         self.d_view = math.inf
 
@@ -218,6 +221,15 @@ def view_done(looked: int, looks: int, view_steps: int, budget: int) -> bool:
     A candidate not confirmed from one viewpoint is looked at from the next
     (:func:`another_view`); one not confirmed from any is failed (``verify_timeout``)."""
     return looked >= looks or view_steps >= budget
+
+
+def view_blocked(blank: int, blank_looks: int) -> bool:
+    """The current verification view is blocked: its last ``blank_looks`` looks in a row,
+    facing the candidate, showed (almost) no valid depth - the camera is against something
+    nearer than the candidate (:func:`~consistnav_bt.algo.stability.blank_look`). No detector
+    sees the candidate from there, so the view ends at once like a finished one (the next
+    viewpoint, or the verify timeout). ``blank_looks`` 0 turns the check off."""
+    return blank_looks > 0 and blank >= blank_looks
 
 
 def another_view(view: int, views: int, d_best: float, r_stop: float, iota_bar: float = 1.0,

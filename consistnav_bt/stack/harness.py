@@ -21,6 +21,11 @@ steps, optionally with another label when the agent is close - a look-alike that
 exposes) and from ``Script.detections`` (explicit per-step detections - a single-frame false
 positive). Everything random draws from one seeded generator: same script, same run.
 
+The depth image is the simplest one that tells walls apart: every pixel is one valid far
+reading (just inside the camera's range, so nothing stands in front of anything) unless a
+wall or hidden obstacle lies less than the camera's minimum range (0.5 m) straight ahead;
+then every pixel is invalid (NaN), as a real depth camera against a wall is.
+
 Example (the trees' leaf names are the real ones; the harness is only the world)::
 
     from consistnav_bt.stack.harness import Harness, Script, ScriptedObject
@@ -251,9 +256,22 @@ class Harness:
         self._detections = self._detect()
         self.emitted.append(self._detections)
         h, w = self.camera.height, self.camera.width
-        return Observation(rgb=np.zeros((h, w, 3), np.uint8), depth=np.full((h, w), np.nan, np.float32),
+        return Observation(rgb=np.zeros((h, w, 3), np.uint8), depth=np.full((h, w), self._depth_ahead(), np.float32),
                            seg=np.full((h, w), -1, np.int32), pose=self.pose.copy(),
                            step=self.step_index, collided=self.collided)
+
+    def _depth_ahead(self) -> float:
+        """The harness's one depth reading: NaN with a wall nearer than ``depth_min`` straight
+        ahead (the camera against it), else a valid reading just inside ``depth_max``."""
+        cam, s = self.camera, self.script
+        x, y, th = self.pose
+        c, si = math.cos(th), math.sin(th)
+        for k in range(1, 11):
+            d = cam.depth_min * k / 10.0
+            p = (x + d * c, y + d * si)
+            if _inside(p, s.walls, 0.0) or _inside(p, s.hidden, 0.0):
+                return float("nan")
+        return 0.99 * cam.depth_max
 
     def _detect(self) -> list[Detection]:
         out: list[Detection] = []

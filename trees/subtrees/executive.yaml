@@ -47,6 +47,8 @@ params:
   verify_budget: 30     # steps one verification view may take (reach the viewpoint, look)
   views: 3              # VERIFY looks from up to this many viewpoints, the docking point first
   looks: 8              # steps held at a viewpoint facing the candidate before the next view
+  blank_looks: 2        # ... or this many looks in a row with (almost) no valid depth: a wall
+                        #   between the viewpoint and the candidate, the view ends at once (0: off)
   view_change_deg: 90   # each new viewpoint at least this far round the candidate (deg)
   view_r_min: 0.9       # viewpoints 0.9-1.3 m from the candidate's centre (widened if none is
   view_r_max: 1.3       #   free): beside a chair the depth camera (>= 0.5 m) does not see it
@@ -155,7 +157,11 @@ root:
                   - sequence:            # not confirmed from this side: look from another
                       name: next_view
                       children:
-                        - VerifyViewDone: {looks: $looks, budget: $verify_budget}
+                        - selector:      # this view is over: looked long enough, or blocked
+                            name: view_over
+                            children:
+                              - VerifyViewDone: {looks: $looks, budget: $verify_budget}
+                              - ViewBlocked: {blank_looks: $blank_looks}
                         - NextVerifyView: {views: $views, view_change_deg: $view_change_deg,
                                            view_r_min: $view_r_min, view_r_max: $view_r_max,
                                            r_stop: $r_stop, tau_itm: $tau_itm,
@@ -163,7 +169,11 @@ root:
                   - sequence:            # not confirmed from any side: the candidate failed
                       name: verify_timeout
                       children:
-                        - VerifyViewDone: {looks: $looks, budget: $verify_budget}
+                        - selector:
+                            name: last_view_over
+                            children:
+                              - VerifyViewDone: {looks: $looks, budget: $verify_budget}
+                              - ViewBlocked: {blank_looks: $blank_looks}
                         - MarkActiveFailed
                         - transition: {to: FAILOVER, reason: verify_timeout}
                   - Success
