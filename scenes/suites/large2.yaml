@@ -7,6 +7,8 @@
 #
 # Like test2.yaml, run it ONCE, at ONE commit, never for tuning:
 #     consistnav-bt ablate --suite large2 --out runs/large2 --workers 2 --resume
+#
+# Run once, at b06ac97, 2026-12-25: docs/results.md ("The sealed `large2` suite").
 version: 1
 name: large2
 description: second sealed large-home suite, 34 apartments x 3 episodes, 7 rooms, 11-14 m (seeds 4001-4034)

@@ -12,6 +12,10 @@
 #     consistnav-bt ablate --suite test2 --out runs/test2 --workers 2 --resume
 # (`--resume` continues across sittings; a resume with other code is refused with
 # error[mixed-commits]). Never tune, calibrate or debug on it: develop on `val`.
+#
+# Run once, at b06ac97, 2026-12-22: docs/results.md ("Status on 2026-12-25, second round").
+# Its records have since been read to find a change (docs/executive.md, "A view facing a
+# wall ends at once"): it is a USED set now, like test.yaml.
 version: 1
 name: test2
 description: second sealed test suite, 75 apartments x 4 episodes (seeds 3001-3075), run once
