@@ -25,20 +25,23 @@ class SelectTopCandidate(ExecutiveLeaf):
     """Make the top viable candidate (highest pi) the active one, i*; FAILURE if none.
 
     With ``tau_itm`` above 0, the top among those whose ITM history is at least ``tau_itm``
-    (as ``TopCandidateStrongOrPersistent`` with the same value ranks them).
+    (as ``TopCandidateStrongOrPersistent`` with the same value ranks them); ``dominance``
+    as there.
 
     Usage in YAML::
 
         - sequence: [TopCandidateStrongOrPersistent, SelectTopCandidate, transition: SUSPECT]
     """
 
-    PARAMS = {"tau_itm": Param(float, 0.0, "only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0))}
+    PARAMS = {"tau_itm": Param(float, 0.0, "only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0)),
+              "dominance": Param(bool, True, "only candidates with m+ > m- (eq. viable_candidates); false: drop that one term")}
     READS = ("/memory/pcm", "/obs/step")
     WRITES = ("/exec/active",)
 
     def update(self) -> Status:
         mem = self.memory()
-        i = -1 if mem is None else mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm)
+        i = -1 if mem is None else mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm,
+                                                  dominance=self.p.dominance)
         self.write("/exec/active", int(i))
         return OK if i >= 0 else NO
 

@@ -20,6 +20,8 @@ Every leaf reads and writes only the keys it declares (READS / WRITES).
 
 from __future__ import annotations
 
+import math
+
 from py_trees.common import Status
 
 from consistnav_bt.algo import executive as fsec
@@ -39,6 +41,11 @@ class TopCandidateStrongOrPersistent(ExecutiveLeaf):
     image-text evidence already rules out the gate. Give ``SelectTopCandidate`` the same
     ``tau_itm`` so that it picks the candidate this guard judged.
 
+    With ``dominance: false`` the ranking leaves out eq. (viable_candidates)' ``m+ > m-``
+    term (:meth:`CandidateMemory.top_viable`): used by SEARCH once nothing is left to
+    explore (``FrontiersExhausted``), for a target the detector mislabels from most of the
+    sides it was seen from; the verified gate then judges it from where the agent looks.
+
     Usage in YAML::
 
         - sequence: [TopCandidateStrongOrPersistent: {tau_strong: 0.5, m_persist: 2, tau_itm: 0.12},
@@ -49,6 +56,7 @@ class TopCandidateStrongOrPersistent(ExecutiveLeaf):
         "tau_strong": Param(float, 0.5, "a candidate with c_hat at least this is strong", range=(0.0, 1.0)),
         "m_persist": Param(int, 2, "a candidate seen in at least this many frames is persistent", range=(1, 1000)),
         "tau_itm": Param(float, 0.0, "rank only candidates whose ITM history is at least this (0: all)", range=(0.0, 1.0)),
+        "dominance": Param(bool, True, "rank only candidates with m+ > m- (eq. viable_candidates); false: drop that one term"),
     }
     READS = ("/memory/pcm", "/obs/step")
 
@@ -56,11 +64,40 @@ class TopCandidateStrongOrPersistent(ExecutiveLeaf):
         mem = self.memory()
         if mem is None:
             return NO
-        i = mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm)
+        i = mem.top_viable(self.read("/obs/step"), min_itm=self.p.tau_itm, dominance=self.p.dominance)
         if i < 0:
             return NO
         return OK if fsec.strong_or_persistent(mem.c_hat[i], mem.m_plus[i], self.p.tau_strong,
                                                self.p.m_persist) else NO
+
+
+class FrontiersExhausted(ExecutiveLeaf):
+    """SEARCH guard: nothing is left to explore - no frontier the planner can reach.
+
+    Not in the paper. With no reachable frontier, SEARCH revisits where the target was seen
+    (``RevisitSubgoal``) or wanders (``RecoverySubgoal``); a candidate the detector
+    mislabels from most sides (its look-alike frames outnumber its target frames, so it is
+    not viable) is never committed to, however high its ITM history, and the episode runs
+    out its budget beside it (val's ``apartment-0121-e02``: a sofa with 12 target frames,
+    14 look-alike frames and ITM history 0.33, the agent wandering within a metre of it for
+    its last 150 steps). This guard opens SEARCH's exhausted-search edge, which commits to
+    the best such hypothesis and lets VERIFY judge it.
+
+    Usage in YAML::
+
+        - sequence: [FrontiersExhausted,
+                     TopCandidateStrongOrPersistent: {m_persist: 3, tau_itm: 0.12, dominance: false},
+                     SelectTopCandidate: {tau_itm: 0.12, dominance: false},
+                     transition: {to: SUSPECT, reason: search_exhausted}]
+    """
+
+    READS = ("/map/frontiers",)
+
+    def update(self) -> Status:
+        frontiers = self.read_or("/map/frontiers", []) or []
+        reachable = sum(1 for f in frontiers if math.isfinite(f.distance))
+        self.feedback_message = f"{reachable} reachable frontiers"
+        return NO if reachable else OK
 
 
 class ActiveReconfirmed(ExecutiveLeaf):

@@ -266,6 +266,19 @@ def test_top_viable_ranked_and_exclude():
     assert 2 not in mem.ranked(1) and 2 in mem.ranked(1, viable_only=False)
 
 
+def test_top_viable_without_the_dominance_term_ranks_a_mislabelled_candidate():
+    mem = CandidateMemory()
+    for t in range(4):
+        obs(mem, t, (0.0, 0.0, True, 0.9, 0.4))
+    d = mem._data
+    d["m_minus"][0] = 6                            # look-alike frames outnumber the 4 target frames
+    assert not mem.viable(4)[0] and mem.top_viable(4) == -1
+    assert mem.viable(4, dominance=False)[0] and mem.top_viable(4, dominance=False) == 0
+    assert mem.top_viable(4, dominance=False, min_itm=0.5) == -1      # the ITM rule still holds
+    mem.mark_failed(0, 4)
+    assert mem.top_viable(4, dominance=False) == -1                   # and so do f and u
+
+
 def test_verification_window():
     mem = CandidateMemory()
     obs(mem, 0, (0.0, 0.0, True, 0.9, 0.6))

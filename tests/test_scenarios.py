@@ -360,6 +360,42 @@ def test_a_verification_view_facing_a_wall_ends_after_its_blank_looks(trees):
     assert looks_off[1][0] == 8 and looks_off[1][1] >= 2   # the same wall, looked at 8 times
 
 
+def mislabelled_sofa_script():
+    # a sofa the detector calls "bed" from afar (7 look-alike frames against 4 target frames
+    # before the scan ends, so m+ > m- fails and it is not viable) and "sofa" within 1 m;
+    # the one frontier is explored at once, so nothing is left to search
+    return Script(target="sofa", seed=1, max_steps=300, frontiers=[(1.0, 0.0)],
+                  detections={**{t: [("sofa", (3.0, 1.5), 0.8, 0.35)] for t in (1, 2, 3, 4)},
+                              **{t: [("bed", (3.0, 1.5), 0.8, 0.35)] for t in range(5, 12)}},
+                  objects=[ScriptedObject((3.0, 1.5), "bed", score=0.8, itm=0.35, p_detect=0.8,
+                                          fov_only=True, near_category="sofa", near_range=1.0)])
+
+
+def without_search_exhausted(tmp_path):
+    """The shipped trees with SEARCH's exhausted-search edge cut out (the tree before it)."""
+    import shutil
+    shutil.copytree("trees", tmp_path / "trees")
+    p = tmp_path / "trees" / "subtrees" / "executive.yaml"
+    text = p.read_text()
+    a = text.index("                  - sequence:            # not in the paper: nothing left to explore")
+    b = text.index("                  - Success\n", a)
+    p.write_text(text[:a] + text[b:])
+    return compile_file(tmp_path / "trees" / "consistnav.yaml")
+
+
+def test_exhausted_search_commits_to_a_target_mislabelled_from_afar(trees, tmp_path):
+    """Not in the paper: with no frontier left, SEARCH commits to the best candidate even
+    though its look-alike frames outnumber its target frames (val's apartment-0121-e02: a
+    sofa with 12 target frames against 14, ITM history 0.33, wandered beside for 150 steps).
+    VERIFY judges it from where the agent looks; without the edge the agent never commits."""
+    r = Harness(mislabelled_sofa_script()).run(trees["full"])
+    assert path(r)[0] == ("SEARCH", "SUSPECT", "search_exhausted")
+    assert path(r)[-2:] == [("VERIFY", "FINAL_APPROACH", "verified"), ("FINAL_APPROACH", "SUCCESS", "docked")]
+    assert r.stopped and len(r.actions) < 100
+    before = Harness(mislabelled_sofa_script()).run(without_search_exhausted(tmp_path))
+    assert not before.stopped and before.transitions == []
+
+
 @pytest.mark.parametrize("name", ["full", "pcm_fsec"])
 @pytest.mark.parametrize("seed", [1, 2])
 def test_last_resort_returns_to_the_failed_candidate_when_the_budget_runs_out(trees, name, seed):

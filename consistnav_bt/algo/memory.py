@@ -400,14 +400,16 @@ class CandidateMemory:
         """The confidence tier of every candidate (0 low, 1 medium, 2 high)."""
         return confidence_tier(self.c_hat)
 
-    def viable(self, t: int) -> np.ndarray:
+    def viable(self, t: int, dominance: bool = True) -> np.ndarray:
         """Eq. (viable_candidates), as a bool mask::
 
             V_t = {i : f_i = 0, t >= u_i, m+_i > m-_i, c_hat_i >= tau_c, s_i >= tau_cons}
-        """
+
+        ``dominance=False`` leaves out ``m+_i > m-_i`` (SEARCH's exhausted-search edge)."""
         n, cfg, d = self._n, self.config, self._data
-        return ((d["f"][:n] == 0) & (t >= d["u"][:n]) & (d["m_plus"][:n] > d["m_minus"][:n])
+        mask = ((d["f"][:n] == 0) & (t >= d["u"][:n])
                 & (d["c_hat"][:n] >= cfg.tau_c) & (d["s"][:n] >= cfg.tau_cons))
+        return mask & (d["m_plus"][:n] > d["m_minus"][:n]) if dominance else mask
 
     def is_viable(self, i: int, t: int) -> bool:
         """Eq. (viable_candidates) for one candidate (cheap: no full mask)."""
@@ -417,12 +419,11 @@ class CandidateMemory:
         return bool(d["f"][i] == 0 and t >= d["u"][i] and d["m_plus"][i] > d["m_minus"][i]
                     and d["c_hat"][i] >= cfg.tau_c and d["s"][i] >= cfg.tau_cons)
 
-    def top_viable(self, t: int, exclude: int | None = None, min_itm: float = 0.0) -> int:
+    def top_viable(self, t: int, exclude: int | None = None, min_itm: float = 0.0,
+                   dominance: bool = True) -> int:
         """The viable candidate of highest pi (ties: lowest id), or -1; ``exclude`` skips one,
-        ``min_itm`` skips those whose ITM history ``iota_bar`` is below it."""
-        if self._n == 0:
-            return -1
-        mask = self.viable(t)
+        ``min_itm`` those whose ITM history is below it; ``dominance`` as in :meth:`viable`."""
+        mask = self.viable(t, dominance=dominance)
         if exclude is not None and 0 <= exclude < self._n:
             mask[exclude] = False
         if min_itm > 0.0:

@@ -18,6 +18,9 @@
 # SEARCH commits (to SUSPECT) only to a candidate whose ITM history is at least commit_itm,
 # and its first edge is the last resort (not in the paper): with just the steps left to get
 # there, back to the best hypothesis the agent has been beside, FINAL_APPROACH, and STOP.
+# Its third edge (not in the paper either) acts once no frontier is left: it commits to the
+# best candidate even if its look-alike frames outnumber its target frames (the m+ > m- term
+# of eq. viable_candidates left out), with m_obs target frames and ITM support; VERIFY judges it.
 #
 # Inside a branch the edges are tried in order and the first that holds fires; "Success"
 # closes each edge list so that the branch goes on to its subgoal when no edge fires.
@@ -85,6 +88,14 @@ root:
                                                            tau_itm: $commit_itm}
                         - SelectTopCandidate: {tau_itm: $commit_itm}
                         - transition: {to: SUSPECT, reason: strong_or_persistent}
+                  - sequence:            # not in the paper: nothing left to explore, so the best
+                      name: search_exhausted   # hypothesis mislabelled from most sides gets a look
+                      children:
+                        - FrontiersExhausted
+                        - TopCandidateStrongOrPersistent: {tau_strong: $tau_strong, m_persist: $m_obs,
+                                                           tau_itm: $commit_itm, dominance: false}
+                        - SelectTopCandidate: {tau_itm: $commit_itm, dominance: false}
+                        - transition: {to: SUSPECT, reason: search_exhausted}
                   - Success
             - selector:
                 name: search_subgoal
