@@ -200,15 +200,17 @@ def _generator_seeds() -> dict[str, set[int]]:
 def test_test_and_large_are_sealed_sized_and_on_seeds_no_other_suite_uses():
     test, large = load_suite("test"), load_suite("large")
     test2, large2 = load_suite("test2"), load_suite("large2")
+    test3, large3 = load_suite("test3"), load_suite("large3")
     assert test.episode_count >= 300 and large.episode_count >= 100
-    assert test2.episode_count >= 300 and large2.episode_count >= 100
-    assert large2.scenes["params"] == large.scenes["params"] and test2.scenes["params"] == test.scenes["params"]
-    for s in (test, large, load_suite("test_learned"), test2, large2):
+    for t, lg in ((test2, large2), (test3, large3)):
+        assert t.episode_count >= 300 and lg.episode_count >= 100
+        assert lg.scenes["params"] == large.scenes["params"] and t.scenes["params"] == test.scenes["params"]
+    for s in (test, large, load_suite("test_learned"), test2, large2, test3, large3):
         head = s.path.read_text().split("\nversion:")[0]   # the comment at the top
         assert "SEALED" in head and "ONCE" in head and "ONE commit" in head, s.path
         assert f"ablate --suite {s.name}" in head and "--resume" in head and "never" in head.lower()
     seeds = _generator_seeds()
-    assert {"smoke", "val", "default", "train", "test", "large", "test2", "large2"} <= set(seeds)
+    assert {"smoke", "val", "default", "train", "test", "large", "test2", "large2", "test3", "large3"} <= set(seeds)
     names = sorted(seeds)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
@@ -219,7 +221,7 @@ def test_test_and_large_are_sealed_sized_and_on_seeds_no_other_suite_uses():
             assert not seeds[a] & seeds[b], f"suites {a} and {b} share seeds {sorted(seeds[a] & seeds[b])}"
 
 
-@pytest.mark.parametrize("name", ["large", "large2"])
+@pytest.mark.parametrize("name", ["large", "large2", "large3"])
 def test_large_generates_seven_room_apartments_11_to_14_m_a_side(name):
     from consistnav_bt.sim.catalog import scenes_from_suite
 
