@@ -249,10 +249,9 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     there in VERIFY with mu within ``facing_deg`` of the heading (in the camera's view: its
     half field of view is 39.5 degrees) counts one look (``/exec/pursuit.looked``), which
     ``VerifyViewDone`` compares with ``looks``; the turns that bring mu into view first do
-    not count (at most a half turn). A look whose image columns where mu appears have valid
-    depth on less than ``min_valid`` of their pixels is a *blank* look
-    (:func:`stability.blank_look`: a wall nearer than 0.5 m between viewpoint and
-    candidate); ``/exec/pursuit.blank`` counts them in a row, and ``ViewBlocked`` ends such
+    not count (at most a half turn). A look whose frame has valid depth on less than
+    ``min_valid`` of its pixels is a *blank* look (:func:`stability.blank_look`: the camera
+    against a wall between viewpoint and candidate); ``/exec/pursuit.blank`` counts them in a row, and ``ViewBlocked`` ends such
     a view early. Farther than ``r_hold``, in any other state, or with mu within 5 cm of the agent (no bearing to face) it changes nothing; and it never makes more
     than ``MAX_FACE_TURNS`` (6, a half turn) face turns in a row the same way: a candidate not
     faced after a half turn has no usable bearing, and the planner's action goes through
@@ -271,7 +270,7 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     PARAMS = {
         "r_hold": Param(float, 0.28, "within this planner distance of the viewpoint (m) VERIFY (and FINAL_APPROACH, of the docking point) hold position and turn to face the candidate; the tree passes r_stop", range=(0.0, 5.0)),
         "facing_deg": Param(float, 30.0, "a step held with the candidate's centre within this of the heading (deg) counts as a look", range=(0.0, 180.0)),
-        "min_valid": Param(float, 0.1, "a look whose image columns at the candidate have valid depth on less than this share of their pixels is blank (/exec/pursuit.blank)", range=(0.0, 1.0)),
+        "min_valid": Param(float, 0.1, "a look whose frame has valid depth on less than this share of its pixels is blank (/exec/pursuit.blank)", range=(0.0, 1.0)),
     }
     READS = ("/exec/state", "/exec/active", "/exec/pursuit", "/memory/pcm", "/obs/pose", "/obs/depth",
              "/obs/camera")
@@ -308,7 +307,7 @@ class FaceCandidateAtDock(ExecutiveLeaf):
             pursuit.looked += 1
             depth, camera = self.read_or("/obs/depth", None), self.read_or("/obs/camera", None)
             if depth is not None and camera is not None:
-                blank = blank_look(depth, camera, pose, mem.mu[i], self.p.min_valid)
+                blank = blank_look(depth, camera, self.p.min_valid)
                 pursuit.blank = pursuit.blank + 1 if blank else 0
         self.feedback_message = (f"at viewpoint {pursuit.view if verifying else 'dock'} ({d:.2f} m): "
                                  f"{action} to face candidate {i}")

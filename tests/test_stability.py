@@ -91,21 +91,20 @@ def test_translation_escape_prefers_straight_ahead_with_margin():
     assert action in ("LEFT", "RIGHT") and np.hypot(*goal) == pytest.approx(0.5) and nav.is_free(goal)
 
 
-def test_blank_look_reads_the_columns_where_the_candidate_appears():
+def test_blank_look_is_a_frame_almost_without_valid_depth():
     from consistnav_bt.interfaces import CameraSpec
-    cam = CameraSpec(width=32, height=24)                 # 79 deg HFOV, depth valid 0.5-5 m
-    pose = np.array([0.0, 0.0, 0.0])
-    depth = np.full((24, 32), 2.0, np.float32)
-    depth[:, 12:20] = np.nan                              # a near wall across the middle columns
-    assert st.blank_look(depth, cam, pose, np.array([1.0, 0.0]), 0.1)          # straight ahead: blank
-    left = np.array([1.0, 0.6])                           # 31 deg to the left: columns 0-6, valid
-    assert not st.blank_look(depth, cam, pose, left, 0.1)
+    cam = CameraSpec(width=32, height=24)                 # depth valid 0.5-5 m
+    depth = np.full((24, 32), np.nan, np.float32)
+    assert st.blank_look(depth, cam, 0.1)                 # nothing valid
     depth[:, :] = 0.3                                     # everything nearer than depth_min
-    assert st.blank_look(depth, cam, pose, left, 0.1)
-    depth[20:, :] = 1.5                                   # a sixth of the rows valid (floor)
-    assert not st.blank_look(depth, cam, pose, left, 0.1) and st.blank_look(depth, cam, pose, left, 0.2)
-    assert not st.blank_look(np.full((24, 32), np.nan), cam, pose, np.array([-1.0, 0.0]), 0.1)  # behind
-    assert not st.blank_look(np.full((24, 32), np.nan), cam, pose, np.array([0.1, 1.0]), 0.1)   # outside the image
+    assert st.blank_look(depth, cam, 0.1)
+    depth[:, 12:20] = 1.2                                 # a quarter of the frame valid beside a near part
+    assert not st.blank_look(depth, cam, 0.1)
+    depth[:, :] = 0.3
+    depth[22:, :] = 1.5                                   # a twelfth of the rows valid
+    assert not st.blank_look(depth, cam, 0.05) and st.blank_look(depth, cam, 0.1)
+    depth[:, :] = 6.0                                     # beyond depth_max is not valid either
+    assert st.blank_look(depth, cam, 0.1)
 
 
 # -- stall ---------------------------------------------------------------------------------

@@ -473,50 +473,34 @@ def facing(pose: np.ndarray, xy: np.ndarray, tolerance_deg: float) -> bool:
     return abs(math.degrees(heading_error(pose, xy))) <= tolerance_deg
 
 
-def blank_look(depth, camera, pose: np.ndarray, xy: np.ndarray, min_valid: float,
-               band_frac: float = 0.0625) -> bool:
-    """A look that shows nothing of ``xy``: in the image columns where ``xy`` appears (a band
-    ``band_frac`` of the width either side of its column, every row), less than
-    ``min_valid`` of the pixels have valid depth.
+def blank_look(depth, camera, min_valid: float) -> bool:
+    """A look that shows nothing: less than ``min_valid`` of the frame has valid depth.
 
     The camera's depth is valid from ``camera.depth_min`` to ``depth_max`` (0.5-5 m); a
     detector measures an object's distance from its valid pixels and reports nothing without
-    them. Seen over open floor, the lower third of any column is valid floor (1.4-5 m away);
-    a column band without valid depth is a surface nearer than 0.5 m across it: at a VERIFY
-    viewpoint facing the candidate, a wall between the two (the viewpoint ring round a sofa
-    against a wall reaches past the wall's end into the next room, a short drive through
-    the door: test2's ``apartment-3069-e00`` spent its second view's 8 looks facing a wall
-    0.3 m away; on val 4 of 32 views of true targets had such looks, and in none of them was
-    the target in the image). The frame's own depth says so; no map is consulted. Not blank
-    when ``xy`` is behind the camera or outside the image.
+    them. Over open floor the lower third of any frame is valid floor (1.4-5 m away), so a
+    frame almost without valid depth is the camera against a surface nearer than 0.5 m: at
+    a VERIFY viewpoint facing the candidate, a wall between the two (the viewpoint ring round
+    a sofa against a wall reaches past the wall's end into the next room, a short drive
+    through the door: test2's ``apartment-3069-e00`` spent its second view's 8 looks facing
+    a wall 0.3 m away, 0-7% of each frame valid). The whole frame, not the columns where mu
+    appears: on val those columns were blank in 4 views of true targets, and in 2 of them
+    the target was in the image and detected beside the blank band (a large object's near
+    part under 0.5 m). No look of val's was blank over the whole frame.
 
     >>> import numpy as np
     >>> from consistnav_bt.interfaces import CameraSpec
-    >>> cam, pose = CameraSpec(width=32, height=24), np.array([0.0, 0.0, 0.0])
-    >>> blank_look(np.full((24, 32), np.nan, np.float32), cam, pose, np.array([1.0, 0.0]), 0.1)
+    >>> blank_look(np.full((24, 32), 0.3, np.float32), CameraSpec(width=32, height=24), 0.1)
     True
-    >>> blank_look(np.full((24, 32), 1.2, np.float32), cam, pose, np.array([1.0, 0.0]), 0.1)
+    >>> blank_look(np.full((24, 32), 1.2, np.float32), CameraSpec(width=32, height=24), 0.1)
     False
     """
     d = np.asarray(depth)
-    if d.ndim != 2 or d.size == 0:
+    if d.size == 0:
         return False
-    h, w = d.shape
-    dx, dy = float(xy[0]) - float(pose[0]), float(xy[1]) - float(pose[1])
-    c, s = math.cos(float(pose[2])), math.sin(float(pose[2]))
-    along, right = dx * c + dy * s, dx * s - dy * c
-    if along <= 1e-6:
-        return False
-    fx = (w / 2.0) / math.tan(math.radians(camera.hfov_deg) / 2.0)
-    u = (w - 1) / 2.0 + fx * right / along
-    if not 0.0 <= u <= w - 1:
-        return False
-    half = max(1, int(round(band_frac * w)))
-    c0, c1 = max(0, int(round(u)) - half), min(w, int(round(u)) + half + 1)
-    band = d[:, c0:c1]
     with np.errstate(invalid="ignore"):
-        valid = np.count_nonzero((band >= camera.depth_min) & (band <= camera.depth_max))  # NaN: False
-    return valid < min_valid * band.size
+        valid = np.count_nonzero((d >= camera.depth_min) & (d <= camera.depth_max))   # NaN: False
+    return bool(valid < min_valid * d.size)
 
 
 def turn_toward(pose: np.ndarray, xy: np.ndarray) -> str:
