@@ -251,11 +251,12 @@ class FaceCandidateAtDock(ExecutiveLeaf):
     ``VerifyViewDone`` compares with ``looks``; the turns that bring mu into view first do
     not count (at most a half turn). A look whose frame has valid depth on less than
     ``min_valid`` of its pixels is a *blank* look (:func:`stability.blank_look`: the camera
-    against a wall between viewpoint and candidate); ``/exec/pursuit.blank`` counts them in a row, and ``ViewBlocked`` ends such
-    a view early. Farther than ``r_hold``, in any other state, or with mu within 5 cm of the agent (no bearing to face) it changes nothing; and it never makes more
-    than ``MAX_FACE_TURNS`` (6, a half turn) face turns in a row the same way: a candidate not
-    faced after a half turn has no usable bearing, and the planner's action goes through
-    (then AntiSpin bounds it as any turn). The count starts afresh at every hold: a step not
+    against a wall between viewpoint and candidate); ``/exec/pursuit.blank`` counts them in
+    a row, and ``ViewBlocked`` ends such a view early. Farther than ``r_hold``, in any other
+    state, or with mu within 5 cm of the agent (no bearing to face) it changes nothing; and
+    it never makes more than ``MAX_FACE_TURNS`` (6, a half turn) face turns in a row the
+    same way: a candidate not faced after a half turn has no usable bearing, and the
+    planner's action goes through (then AntiSpin bounds it as any turn). The count starts afresh at every hold: a step not
     held (driving to the next viewpoint) resets it, so the turns made at one viewpoint do not
     shorten the next one's. Always SUCCESS.
 

@@ -256,7 +256,8 @@ class Harness:
         self._detections = self._detect()
         self.emitted.append(self._detections)
         h, w = self.camera.height, self.camera.width
-        return Observation(rgb=np.zeros((h, w, 3), np.uint8), depth=np.full((h, w), self._depth_ahead(), np.float32),
+        depth = np.full((h, w), self._depth_ahead(), np.float32)
+        return Observation(rgb=np.zeros((h, w, 3), np.uint8), depth=depth,
                            seg=np.full((h, w), -1, np.int32), pose=self.pose.copy(),
                            step=self.step_index, collided=self.collided)
 
