@@ -7,6 +7,8 @@
 #
 # Like test3.yaml, run it ONCE, at ONE commit (test3's), never for tuning:
 #     consistnav-bt ablate --suite large3 --out runs/large3 --workers 2 --resume
+#
+# Run once, at 4d8c129, 2026-12-25: docs/results.md ("Status on 2026-12-25, third round").
 version: 1
 name: large3
 description: third sealed large-home suite, 34 apartments x 3 episodes, 7 rooms, 11-14 m (seeds 7001-7034)

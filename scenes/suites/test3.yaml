@@ -14,6 +14,9 @@
 #     consistnav-bt ablate --suite test3 --out runs/test3 --workers 2 --resume
 # (`--resume` continues across sittings; a resume with other code is refused with
 # error[mixed-commits]). Never tune, calibrate or debug on it: develop on `val`.
+#
+# Not run yet. Its round's commit is 4d8c129, where large3.yaml was run on 2026-12-25: run
+# it from a worktree at that commit (git worktree add --detach ../sealed3 4d8c129).
 version: 1
 name: test3
 description: third sealed test suite, 75 apartments x 4 episodes (seeds 6001-6075), run once
