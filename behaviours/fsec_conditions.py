@@ -20,12 +20,10 @@ Every leaf reads and writes only the keys it declares (READS / WRITES).
 
 from __future__ import annotations
 
-import math
-
 from py_trees.common import Status
 
 from consistnav_bt.algo import executive as fsec
-from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param
+from consistnav_bt.leaves import ExecutiveLeaf, Leaf, Param, reachable_frontiers
 from consistnav_bt.task import FORWARD_STEP_M
 
 OK, NO = Status.SUCCESS, Status.FAILURE
@@ -94,8 +92,7 @@ class FrontiersExhausted(ExecutiveLeaf):
     READS = ("/map/frontiers",)
 
     def update(self) -> Status:
-        frontiers = self.read_or("/map/frontiers", []) or []
-        reachable = sum(1 for f in frontiers if math.isfinite(f.distance))
+        reachable = len(reachable_frontiers(self.read_or("/map/frontiers", [])))
         self.feedback_message = f"{reachable} reachable frontiers"
         return NO if reachable else OK
 

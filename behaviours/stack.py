@@ -21,7 +21,7 @@ import numpy as np
 import py_trees
 
 from consistnav_bt.interfaces import Observation
-from consistnav_bt.leaves import FrontierLeaf, Leaf, Param
+from consistnav_bt.leaves import FrontierLeaf, Leaf, Param, reachable_frontiers
 from consistnav_bt.task import ACTIONS, LEFT, RIGHT
 
 _OBS = ("/obs/rgb", "/obs/depth", "/obs/seg", "/obs/pose", "/obs/step", "/obs/collided")
@@ -108,8 +108,8 @@ class FrontierSubgoal(FrontierLeaf):
     }
 
     def update(self):
-        frontiers = [f for f in self.read_or("/map/frontiers", []) or []
-                     if np.isfinite(f.distance) and f.size >= self.p.min_size]
+        frontiers = [f for f in reachable_frontiers(self.read_or("/map/frontiers", []))
+                     if f.size >= self.p.min_size]
         if not frontiers:
             return self.no_frontier()
         score = np.array([f.value for f in frontiers]) - self.p.distance_weight * np.array([f.distance for f in frontiers])

@@ -18,7 +18,7 @@ from consistnav_bt.algo import states
 from consistnav_bt.algo.stability import (blank_look, docking_point, escape_subgoal, facing,
                                           frontier_scores, keep_recovery_subgoal, turn_toward)
 from consistnav_bt.engine import blackboard
-from consistnav_bt.leaves import ExecutiveLeaf, FrontierLeaf, Leaf, Param
+from consistnav_bt.leaves import ExecutiveLeaf, FrontierLeaf, Leaf, Param, reachable_frontiers
 from consistnav_bt.task import STOP
 
 blackboard.define("/plan/wander", "dict | None", "RecoverySubgoal's held subgoal: xy, the step it "
@@ -136,7 +136,7 @@ class SearchFrontierSubgoal(FrontierLeaf):
     READS = (*FrontierLeaf.READS, "/exec/failed_regions")
 
     def update(self) -> Status:
-        frontiers = [f for f in self.read_or("/map/frontiers", []) or [] if np.isfinite(f.distance)]
+        frontiers = reachable_frontiers(self.read_or("/map/frontiers", []))
         if not frontiers:
             return self.no_frontier()
         wps = np.array([f.waypoint for f in frontiers], dtype=float)

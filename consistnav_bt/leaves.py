@@ -69,6 +69,12 @@ class ExecutiveLeaf(Leaf):
         return p if p is not None else Pursuit()
 
 
+def reachable_frontiers(frontiers) -> list:
+    """The frontiers of ``/map/frontiers`` the planner can reach (finite distance); what the
+    frontier leaves choose among and what ``FrontiersExhausted`` finds empty."""
+    return [f for f in frontiers or [] if np.isfinite(f.distance)]
+
+
 class FrontierLeaf(Leaf):
     """A base for the leaves that choose the frontier to explore (the stack's
     ``FrontierSubgoal``, SEARCH's ``SearchFrontierSubgoal``): their shared params and the
